@@ -124,13 +124,22 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
     model.connect(comp.flange, rotor.flange_a)
     model.connect(turb.flange, rotor.flange_b)
 
-    # ---- crank
+    # ---- crank.  ``shaft`` is the engine-side reference flange named "crank" (cycle cutting,
+    # governor, fuel pump); ``throw_of[c]`` is the flange cylinder c drives, ``accel_of[c]`` the
+    # signal of that throw's acceleration (for the bearing loads) or None in dyno mode, and
+    # ``recip_of[c]`` the RealInput taking the cylinder's reciprocating inertia (transient only).
     if mode == "transient":
         crank = model.add(CrankInertia("crank", v("crankshaft.total_inertia"), n_recip=n, w0=w0))
         shaft = crank.flange
+        throw_of = {c: shaft for c in cylinders}
+        accel_of = {c: crank.accel for c in cylinders}
+        recip_of = {c: crank.recip[k] for k, c in enumerate(cylinders)}
     elif mode == "dyno":
         crank = model.add(ConstantSpeed("crank", w0))
         shaft = crank.flange
+        throw_of = {c: shaft for c in cylinders}
+        accel_of = {c: None for c in cylinders}
+        recip_of = {}
     else:
         raise ValueError(f"mode must be 'transient' or 'dyno', got {mode!r}")
 
@@ -174,7 +183,7 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
         inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, use_input=True, params=P,
                                  timing=timing))
         for comp_ in (cyl, iv, ev, inj):
-            model.connect(shaft, comp_.crank)
+            model.connect(throw_of[c], comp_.crank)
         model.connect(inlet.gas[k + 1], iv.port_a)
         model.connect(iv.port_b, cyl.intake)
         model.connect(exhaust.gas[k + 1], ev.port_a)
@@ -186,10 +195,10 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
         model.connect(cyl.pressure, fric.pressure[k])
         if friction == "detailed":
             cf = model.add(CylinderFriction(f"fric{c}", offset=off, params=P, T_oil=None))
-            model.connect(shaft, cf.crank)
+            model.connect(throw_of[c], cf.crank)
             model.connect(cyl.pressure, cf.pressure)
-        if mode == "transient":
-            model.connect(cyl.J_recip, crank.recip[k])
+        if c in recip_of:
+            model.connect(cyl.J_recip, recip_of[c])
         for part in WALLS:
             wall = model.add(CylinderWall(f"wall{c}_{part}", part, areas[part], T0=wall_T0,
                                           params=P))

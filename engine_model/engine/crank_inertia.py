@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ..core.component import Component
-from ..core.connectors import Flange, RealInput
+from ..core.connectors import Flange, RealInput, RealOutput
 
 
 class CrankInertia(Component):
@@ -27,6 +27,8 @@ class CrankInertia(Component):
         self.recip = [self.port(RealInput(f"J_recip{i + 1}", "kg m^2", nominal=0.05))
                       for i in range(n_recip)]
         self.flange = self.port(Flange("flange"))
+        # the crank acceleration eps of Eq. 5-9 for components that need it (bearing loads)
+        self.accel = self.port(RealOutput("accel", "rad/s^2", nominal=10.0))
 
     def equations(self, s, eq):
         eq.define(s.flange.phi, s.phi)
@@ -35,4 +37,5 @@ class CrankInertia(Component):
         eq.define(s.J_total, s.J + sum(getattr(s, f"J_recip{i + 1}").value
                                        for i in range(self.n_recip)))
         eq.der(s.phi, s.w)
-        eq.der(s.w, s.tau_net / s.J_total)
+        eq.define(s.accel.value, s.tau_net / s.J_total)
+        eq.der(s.w, s.accel.value)

@@ -15,6 +15,7 @@ and interpolated onto whole degrees.
 """
 from __future__ import annotations
 
+import fnmatch
 import math
 import sys
 import time as _time
@@ -43,6 +44,10 @@ PER_CYLINDER_FRICTION = ["torque", "ring_pack_torque", "skirt_torque", "pra_torq
                          "aux_torque", "injection_torque", "shared_aux_torque",
                          "ring_pack_force", "skirt_force", "ring1_f", "ring1_s", "ring1_h",
                          "ring1_force", "big_end_alpha", "main_alpha", "phi"]
+
+#: further outputs traced whenever the DAE has them (glob patterns on output names, in this order):
+#: crank-train outputs such as shaft twist and bearing loads
+OPTIONAL_TRACE = []
 
 
 @dataclass
@@ -108,6 +113,12 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
     outs += [f"inj{c[3:]}.m_held" for c in cyl_names]
     outs += [f"fric{c[3:]}.{q}" for c in cyl_names for q in PER_CYLINDER_FRICTION
              if f"fric{c[3:]}.{q}" in dae.outputs]
+    seen = set(outs)
+    for pat in OPTIONAL_TRACE:
+        for n in dae.outputs:
+            if n not in seen and fnmatch.fnmatchcase(n, pat):
+                outs.append(n)
+                seen.add(n)
     chunks = {n: [] for n in outs + ["time"]}
     t_now, w_now = 0.0, w0
     reason, complete = "completed", True

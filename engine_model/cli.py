@@ -101,7 +101,9 @@ def cmd_run(args):
                             load_profile=scenario.load_fraction, cycles=scenario.run.cycles,
                             log=None if sys.stderr.isatty() and not args.quiet else log,
                             n_cylinders=n_cyl, stall_rpm=300.0, overspeed_rpm=3000.0,
-                            friction=scenario.models.friction)
+                            friction=scenario.models.friction,
+                            crankshaft=scenario.models.crankshaft,
+                            connecting_rod=scenario.models.connecting_rod)
         wall = time.perf_counter() - started
         rows = res.cycles
         engine_time = float(res.trace["time"][-1]) if res.trace else 0.0
@@ -127,8 +129,10 @@ def cmd_run(args):
 
 
 def _check_models(models):
-    allowed = {"friction": ("mean_fmep", "detailed"), "crankshaft": ("rigid",),
-               "connecting_rod": ("lumped",), "fuel_system": ("map",)}
+    from .engine.assembly import CONNECTING_ROD_MODELS, CRANKSHAFT_MODELS
+
+    allowed = {"friction": ("mean_fmep", "detailed"), "crankshaft": CRANKSHAFT_MODELS,
+               "connecting_rod": CONNECTING_ROD_MODELS, "fuel_system": ("map",)}
     for key, ok in allowed.items():
         val = getattr(models, key)
         if val not in ok:

@@ -43,6 +43,10 @@ from .governor import Governor
 from .mean_friction import MeanFmepFriction
 
 RPM = 2.0 * math.pi / 60.0
+#: crankshaft models a scenario can choose (models.crankshaft)
+CRANKSHAFT_MODELS = ("rigid",)
+#: connecting-rod models a scenario can choose (models.connecting_rod)
+CONNECTING_ROD_MODELS = ("lumped",)
 CHARGE_PIPE_VOLUME = 0.005  # m^3, D: compressor outlet pipe and cooler inlet tank
 
 
@@ -63,7 +67,8 @@ def full_load_torque(params, w):
 
 def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack0=0.3,
                  governor_setting=None, load_fraction0=0.1, n_cylinders=6, wall_T0=420.0,
-                 boost0=None, turbo_speed0=4000.0, friction="mean_fmep", name="engine"):
+                 boost0=None, turbo_speed0=4000.0, friction="mean_fmep", crankshaft="rigid",
+                 connecting_rod="lumped", name="engine"):
     """The engine model (see the module docstring); ``params`` is a ParameterSet.
 
     ``friction``: ``"mean_fmep"`` (Chen-Flynn on the crank, Eq. 30-31) or
@@ -73,6 +78,11 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
     """
     if friction not in ("mean_fmep", "detailed"):
         raise ValueError(f"friction must be 'mean_fmep' or 'detailed', got {friction!r}")
+    if crankshaft not in CRANKSHAFT_MODELS:
+        raise ValueError(f"crankshaft must be one of {CRANKSHAFT_MODELS}, got {crankshaft!r}")
+    if connecting_rod not in CONNECTING_ROD_MODELS:
+        raise ValueError(f"connecting_rod must be one of {CONNECTING_ROD_MODELS}, "
+                         f"got {connecting_rod!r}")
     P = params
     v = P.value
     gas = DieselGas()

@@ -120,7 +120,8 @@ def _wall_profiles(res, params, n_cyl, x):
 
 def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
                  tol=2e-4, max_cycles=40, turbo_speedup=20.0, x0=None, log=None,
-                 rtol=1e-6, atol=1e-8, n_cylinders=6, keep_trace=False, friction="mean_fmep"):
+                 rtol=1e-6, atol=1e-8, n_cylinders=6, keep_trace=False, friction="mean_fmep",
+                 connecting_rod="lumped"):
     """The cycle-periodic operating point at ``speed_rpm``.
 
     Give the load as ``load_fraction`` (of the full-load torque at this speed),
@@ -144,7 +145,7 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
     model = build_engine(params, mode="dyno", speed_rpm=speed_rpm, fuel0=fuel,
                          n_cylinders=n_cylinders, boost0=1.0e5 + 1.2e5 * min(fuel / 1.9e-4, 1.2),
                          turbo_speed0=30000 * RPM + 60000 * RPM * min(fuel / 1.9e-4, 1.2),
-                         friction=friction)
+                         friction=friction, connecting_rod=connecting_rod)
     dae = flatten(model, free=["turbo.J"])
     J_real = float(dae.info["turbo.J"].start)
     period = 4 * math.pi / (speed_rpm * RPM)

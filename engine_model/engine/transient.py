@@ -82,7 +82,7 @@ def _progress(k, n, cycle_row, started, stream=sys.stderr):
 def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=None,
                   rtol=1e-6, atol=1e-8, n_cylinders=6, steady=None, stall_rpm=None,
                   overspeed_rpm=None, free=(), p_values=None, on_cycle=None,
-                  friction="mean_fmep"):
+                  friction="mean_fmep", crankshaft="rigid", connecting_rod="lumped"):
     """Run ``cycles`` engine cycles; ``load_profile(t)`` gives the load fraction at time t.
 
     Returns a :class:`TransientResult`.  ``stall_rpm`` / ``overspeed_rpm`` end
@@ -93,14 +93,15 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
     v = params.value
     if steady is None:
         steady = solve_steady(params, speed_rpm, load_initial, log=log, n_cylinders=n_cylinders,
-                              friction=friction)
+                              friction=friction, connecting_rod=connecting_rod)
     w0 = speed_rpm * RPM
     rack0 = rack_for_fuel(steady.fuel_per_cylinder_kg, w0, v("fuel_pump.map.rack")[0],
                           v("fuel_pump.map.fuel")[-1], v("fuel_pump.reference_speed"))
     model = build_engine(params, mode="transient", speed_rpm=speed_rpm,
                          fuel0=steady.fuel_per_cylinder_kg, rack0=rack0,
                          load_fraction0=load_initial, n_cylinders=n_cylinders,
-                         friction=friction)
+                         friction=friction, crankshaft=crankshaft,
+                         connecting_rod=connecting_rod)
     dae = flatten(model, free=free)
     x = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
     x["crank.w"] = w0

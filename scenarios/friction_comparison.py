@@ -2,9 +2,17 @@
 
     python scenarios/friction_comparison.py --cycles 60 --out DIR
 
-Runs three cases at 1180 rpm (each from its own steady point at 10 % load):
-mean fmep (Chen-Flynn, Eq. 30-31) with 90 degC oil, the detailed model (Eq.
-11-26) with 90 degC oil, and the detailed model with 60 degC oil.  Writes
+Runs three cases at 1180 rpm: mean fmep (Chen-Flynn, Eq. 30-31) with 90 degC
+oil and the detailed model (Eq. 11-26) with 90 degC oil, each from its own
+steady point at 10 % load (a different friction model is a different engine
+set-up, tuned to the same 1180 rpm), and the detailed model with 60 degC oil
+from the same initial state and the same (constant) governor setting as the
+detailed 90 degC case: the oil temperature is the only difference, as in the
+paper's comparison of Fig. 21.  Re-solving the initial point for the cold oil
+would also re-tune the governor to give 1180 rpm with the extra friction,
+which absorbs most of it (measured: the final droop then comes out 0.2 %
+*smaller* at 60 degC, the cold oil's larger friction being nearly the same at
+10 % and 75 % load).  Writes
 ``DIR/friction_comparison.json`` (per-case droops and per-cycle speeds, the
 percentage differences of maximum and final droop, mean fmep against detailed
 90 degC and detailed 60 degC against detailed 90 degC, and the per-cycle reduced
@@ -33,11 +41,19 @@ CASES = (("mean fmep 90 C", "mean_fmep", 90.0),
 def run_comparison(cycles=60, params=None, log=None):
     """The three cases and their comparison: (cases, summary dict)."""
     params = params or load_parameter_set()
-    cases = [fs.run_friction_case(params, friction=f, oil_temperature_C=T, cycles=cycles,
-                                  label=lab, log=log) for lab, f, T in CASES]
-    mean90, det90, det60 = cases
+    mean90, det90 = [fs.run_friction_case(params, friction=f, oil_temperature_C=T,
+                                          cycles=cycles, label=lab, log=log)
+                     for lab, f, T in CASES[:2]]
+    lab, f, T = CASES[2]
+    det60 = fs.run_friction_case(params, friction=f, oil_temperature_C=T, cycles=cycles,
+                                 label=lab, log=log, steady=det90.result.initial)
+    cases = [mean90, det90, det60]
     summary = {
         "scenario": "10 % -> 75 % load step at 1180 rpm, constant governor setting",
+        "initial_states": {"mean fmep 90 C": "own steady point at 1180 rpm, 10 % load",
+                           "detailed 90 C": "own steady point at 1180 rpm, 10 % load",
+                           "detailed 60 C": "the detailed 90 C initial state and governor "
+                                            "setting (only the oil temperature differs)"},
         "droop_definition": "initial speed minus cycle-mean speed [rpm]",
         "cycles": cycles,
         "cases": {c.label: {**c.droops(), "friction": c.friction,

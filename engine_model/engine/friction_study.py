@@ -122,7 +122,10 @@ def run_friction_case(params, *, friction="detailed", oil_temperature_C=90.0, cy
     """Run the load step with ``friction`` ('mean_fmep' or 'detailed') and oil temperature.
 
     The oil temperature is set through ``friction.oil.temperature`` (K inside);
-    the mean-fmep model does not depend on it.  Returns a :class:`FrictionCase`
+    the mean-fmep model does not depend on it.  ``steady`` (passed on to
+    :func:`.transient.run_transient`) starts the run from a given initial point
+    and its governor setting instead of the case's own steady point: that is how
+    the oil temperature alone is varied.  Returns a :class:`FrictionCase`
     whose ``cycles`` rows carry the transient's cycle table and, for the
     detailed model, the columns of :func:`friction_per_cycle`.
     """

@@ -8,8 +8,10 @@ colder oil (60 degC) gives larger drops than 90 degC.
 Window checked for Fig. 20: the paper's 160-200 deg (firing TDC of cylinder 1 at
 180 deg), i.e. -20..+20 deg around firing TDC, where the gas-loaded top ring is
 in mixed lubrication and the bearing loads peak; checked in the first and the
-last cycle of the detailed 90 degC run.  The three runs (each from its own
-steady point, constant governor setting) are made once per module.
+last cycle of the detailed 90 degC run.  The three runs are made once per
+module (constant governor setting; the mean-fmep and detailed 90 degC cases
+each from their own steady point, the 60 degC case from the detailed 90 degC
+initial state and governor setting, so that only the oil temperature differs).
 """
 import json
 import sys

@@ -16,7 +16,7 @@ with the closest known names suggested)::
 
     [load_change]
     type = "step"                     # none | step | ramp | table
-    final_load_fraction = 0.75        # step, ramp: load after the change (0-1)
+    final_load_fraction = 0.75        # step, ramp: load after the change (0-1.5; > 1 overload)
     start_cycle = 0                   # step, ramp: change after this many cycles (0: at t = 0)
     # start_time_s = 0.0              #   ... or at this time (s); give one of the two
     # ramp_duration_s = 2.0           # ramp: time to go from the initial to the final load
@@ -98,6 +98,8 @@ class Field(NamedTuple):
 
 
 _INF = math.inf
+#: largest load fraction after a load change (an overload above 1)
+MAX_LOAD_FRACTION = 1.5
 
 #: table -> key -> Field
 FIELDS: dict = {
@@ -112,7 +114,9 @@ FIELDS: dict = {
     },
     "load_change": {
         "type": Field(str, False, "none", ("none", "step", "ramp", "table")),
-        "final_load_fraction": Field(float, lo=0.0, hi=1.0),
+        # above 1: an overload (test beds run 110 %); the governor's full-load stop then
+        # holds the rack and the speed falls until the brake's torque meets the engine's
+        "final_load_fraction": Field(float, lo=0.0, hi=MAX_LOAD_FRACTION),
         "start_cycle": Field(int, lo=0, hi=100000),
         "start_time_s": Field(float, lo=0.0, hi=1e5),
         "ramp_duration_s": Field(float, lo=0.0, hi=1e5, lo_open=True),
@@ -296,7 +300,8 @@ def _check_field(P, key, value, spec: Field):
 
 
 def _check_points(P, key, points):
-    """(time_s, load_fraction) pairs, time strictly rising from >= 0, fractions in [0, 1]."""
+    """(time_s, load_fraction) pairs, time strictly rising from >= 0, fractions in
+    [0, MAX_LOAD_FRACTION]."""
     out = []
     for i, pt in enumerate(points):
         ok = (isinstance(pt, (list, tuple)) and len(pt) == 2
@@ -310,8 +315,9 @@ def _check_points(P, key, points):
         if t < 0:
             P.value(key, points, "", f"row {i + 1}: time {show(t)} s must not be negative")
             return None
-        if not 0.0 <= x <= 1.0:
-            P.value(key, points, "", f"row {i + 1}: load fraction {show(x)} is outside [0, 1]")
+        if not 0.0 <= x <= MAX_LOAD_FRACTION:
+            P.value(key, points, "", f"row {i + 1}: load fraction {show(x)} is outside "
+                                     f"[0, {MAX_LOAD_FRACTION}]")
             return None
         if out and not t > out[-1][0]:
             P.value(key, points, "", f"row {i + 1}: time {show(t)} s must be later than "

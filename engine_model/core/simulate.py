@@ -7,6 +7,8 @@ grid's intervals.
 """
 from __future__ import annotations
 
+import signal
+import threading
 import time as _time
 
 import casadi as ca
@@ -16,8 +18,51 @@ from .dae import FlatDAE, _vc
 from .results import SimulationResult
 
 
+#: Linear solver for IDAS's Newton systems.  Sparse LU with partial pivoting (CSparse),
+#: not CasADi's default sparse Householder QR: that QR breaks down when a column
+#: below its pivot holds only entries of about 1e-154 to 1e-162 (their squares are
+#: subnormal, the reflector's beta = -1/(s v0) overflows to inf and 0 * inf gives
+#: NaN in the whole solution).  The model has such entries by design: the tails of
+#: the smooth injection pulse (exp(-2 |theta| / w), 1e-160 about 230 deg CA from the
+#: injection) enter the Jacobian through d(injection rate)/d(held fuel command).  The
+#: single-cylinder engine then failed in IDACalcIC / IDASolve in its intake stroke
+#: (about 480 deg after firing TDC) with "NaN detected for output ode" at states where
+#: every residual and Jacobian entry is finite.  LU only divides by its pivots, so
+#: tiny entries stay harmless.  ``options={"linear_solver": ...}`` overrides it.
+LINEAR_SOLVER = "csparse"
+
+
 class IntegrationError(RuntimeError):
     """IDAS failed; carries the time reached when known."""
+
+
+class _InterruptWatch:
+    """Notice Ctrl-C during a CasADi call.
+
+    CasADi checks for signals inside IDAS's residual callback, catches the
+    KeyboardInterrupt there and lets IDAS fail with IDA_RES_FAIL, so the caller
+    sees an integrator failure.  While the call runs, SIGINT goes through a
+    handler that records it (and raises as Python's own does); a failure after
+    such a signal is re-raised as KeyboardInterrupt.  Only the main thread's
+    default handler is replaced, and only for the duration of the call.
+    """
+
+    def __enter__(self):
+        self.hit = False
+        self.prev = None
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            def handler(signum, frame):
+                self.hit = True
+                raise KeyboardInterrupt
+
+            self.prev = signal.signal(signal.SIGINT, handler)
+        return self
+
+    def __exit__(self, *exc):
+        if self.prev is not None:
+            signal.signal(signal.SIGINT, self.prev)
+        return False
 
 
 def build_integrator(dae: FlatDAE, t_grid, *, rtol=1e-8, atol=1e-10, max_num_steps=100000,
@@ -36,7 +81,8 @@ def build_integrator(dae: FlatDAE, t_grid, *, rtol=1e-8, atol=1e-10, max_num_ste
     problem = {"t": t, "x": xs, "p": p, "u": u, "ode": ode / xn}
     if nz:
         problem.update(z=zs, alg=alg)
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_num_steps)}
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_num_steps),
+            "linear_solver": LINEAR_SOLVER}
     opts.update(options or {})
     F = ca.integrator(name, "idas", problem, float(t_grid[0]), t_grid[1:], opts)
     return F, xn, zn
@@ -68,10 +114,14 @@ class Simulator:
         xv, zv, pv = dae.x0(x0), dae.z0(z0), dae.p0(p)
         useg = input_segments(dae, u, t_grid.size - 1)
         started = _time.perf_counter()
+        watch = _InterruptWatch()
         try:
-            sol = self.F(x0=xv / xn, z0=zv / zn if len(zn) else ca.DM(0, 1), p=pv,
-                         u=useg if useg.size else ca.DM(0, t_grid.size - 1))
+            with watch:
+                sol = self.F(x0=xv / xn, z0=zv / zn if len(zn) else ca.DM(0, 1), p=pv,
+                             u=useg if useg.size else ca.DM(0, t_grid.size - 1))
         except RuntimeError as err:
+            if watch.hit:
+                raise KeyboardInterrupt from err
             raise IntegrationError(f"IDAS failed: {err}") from err
         wall = _time.perf_counter() - started
         X = np.hstack([xv[:, None], np.array(sol["xf"]) * xn[:, None]])

@@ -319,3 +319,83 @@ def engine_torque_rigid(phi, omega, eps, p_cyl, p_back, bore, r, L_rod, m_pist, 
     weight = RigidRodTerms(F_pist=m_pist * g, F1=m_rod * g, F2=0.0, F_rod=0.0, tau_rod=0.0)
     T_gr = solve_rigid_rod(phi, weight, r, L_rod, x_rod).F_T * r + m_crank * g * r * ca.sin(phi)
     return TorqueParts(gas=T_g, inertia=T_in, gravity=T_gr, total=T_g + T_in + T_gr)
+
+
+# ------------------------------------- the cylinder's share of Eq. 27a/28 ---
+
+#: rod models a cylinder can use (models.connecting_rod of a scenario)
+ROD_MODELS = ("lumped", "rigid_body")
+
+
+def slider_crank_torque(rod_model, phi, omega, p_cyl, p_back, bore, r, L_rod, m_pist, m_rod,
+                        m_rod_l, x_rod=None, G_rod=None, g=G_STANDARD):
+    """One cylinder's Eq. 28 torque at zero crank acceleration and its J_recip for Eq. 27a.
+
+    The crank carries the constant inertia G (rotating parts, including the
+    lumped rod's rotating mass m_rod_r = m_rod - m_rod_l at the pin) and adds
+    each cylinder's position-dependent J_recip(phi); the cylinder's torque is
+    Eq. 28 at eps = 0, whose inertia part is -1/2 dJ_recip/dphi omega^2.  With
+    (G + sum J_recip) eps = sum torque + ..., that is Eq. 27a exactly, for:
+
+    * ``"lumped"``: J_recip = m_l (dx/dphi)^2 (G_recip of Eq. 27a), torque of
+      Eq. 28 with F_Tin = -m_l b (dx/dphi)/r;
+    * ``"rigid_body"``: F_Tin from Appendix A (corrected A4, A7) and
+      J_recip = J_rigid(phi) - m_rod_r r^2, J_rigid the reduced inertia of
+      piston + rigid rod (:func:`mechanism_inertia_rigid`).  The constant
+      m_rod_r r^2 is subtracted because the crank's G already books it (as for
+      the lumped rod), so that both rod models see the same G and in the
+      two-mass equivalence limit G_rod = m_rod x_rod (L - x_rod) give the same
+      J_recip.  J_recip may then dip slightly below zero near TDC/BDC; only the
+      sum G + sum J_recip is an inertia, and it stays positive.
+
+    Gravity: weight of the reciprocating parts and of the rod (cylinder
+    vertical above the crank); the crank's unbalanced mass is left out in both
+    models (it is counterweighted; data sheet: "bearing loads only").
+    Returns (TorqueParts, J_recip).
+    """
+    m_rod_r = m_rod - m_rod_l
+    if rod_model == "lumped":
+        m_l = reciprocating_mass(m_pist, m_rod_l)
+        parts = engine_torque_lumped(phi, omega, 0.0, p_cyl, p_back, bore, r, L_rod, m_l,
+                                     m_rod_r, g)
+        return parts, kin.reciprocating_inertia(phi, m_l, r, L_rod)
+    if rod_model == "rigid_body":
+        parts = engine_torque_rigid(phi, omega, 0.0, p_cyl, p_back, bore, r, L_rod, m_pist,
+                                    m_rod, x_rod, G_rod, 0.0, g)
+        J = mechanism_inertia_rigid(phi, r, L_rod, m_pist, m_rod, x_rod, G_rod)
+        return parts, J - m_rod_r * r * r
+    raise ValueError(f"rod_model must be one of {ROD_MODELS}, got {rod_model!r}")
+
+
+def inertia_force_comparison(phi, omega, eps, r, L_rod, m_pist, m_rod, m_rod_l, x_rod, G_rod):
+    """The inertia forces the paper's Fig. 6 compares, for both rod models (N).
+
+    Returns a dict of arrays/expressions:
+
+    * ``lumped``: F_Tin = -m_l b (dx/dphi) / r (Eq. 28 with the lumped rod);
+    * ``rigid``: F_Tin of Appendix A (corrected A4 and A7), piston + whole rod;
+    * ``rigid_printed_a4``: the same with the paper's printed +F_rod in A4 (to
+      see whether the paper's Fig. 6 ordering could come from the print);
+    * ``rigid_reciprocating``: the rigid F_Tin minus the tangential inertia of
+      the rod's rotating part, -m_rod_r r eps (which the lumped model books in
+      the constant G); equal to ``rigid`` at eps = 0;
+    * ``lumped_axial`` / ``rigid_axial``: the inertia force along the cylinder
+      axis, -m_l b for the lumped rod and -(m_pist b + m_rod a_G,y) for the
+      rigid rod (a_G,y the axial acceleration of its centre of gravity), the
+      other quantity a plot called "inertia force" could show.
+    """
+    m_l = reciprocating_mass(m_pist, m_rod_l)
+    m_rod_r = m_rod - m_rod_l
+    lump = inertia_tangential_force_lumped(phi, omega, eps, r, L_rod, m_l)
+    rig = inertia_tangential_force_rigid(phi, omega, eps, r, L_rod, m_pist, m_rod, x_rod, G_rod)
+    terms = rigid_rod_terms(phi, omega, eps, 0.0, r, L_rod, m_pist, m_rod, x_rod, G_rod)
+    printed = solve_rigid_rod(phi, terms, r, L_rod, x_rod, a4_as_printed=True).F_T
+    b = kin.piston_acceleration(phi, omega, eps, r, L_rod)
+    # c.g. height r cos(phi) + x_rod cos(beta) measured towards the head = (1 - k) r cos phi
+    # + k (piston pin height), k = x_rod / L: its acceleration towards the crank is
+    # (1 - k) r (omega^2 cos phi + eps sin phi) + k b
+    k = x_rod / L_rod
+    a_g = (1.0 - k) * r * (omega * omega * ca.cos(phi) + eps * ca.sin(phi)) + k * b
+    return {"lumped": lump, "rigid": rig, "rigid_printed_a4": printed,
+            "rigid_reciprocating": rig + m_rod_r * r * eps,
+            "lumped_axial": -m_l * b, "rigid_axial": -(m_pist * b + m_rod * a_g)}

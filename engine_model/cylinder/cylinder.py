@@ -7,6 +7,8 @@ meets the rest of the engine only at ports:
   cylinder's indicated torque (gas, reciprocating inertia at zero crank
   acceleration, gravity: paper Eq. 28); the reciprocating inertia G(phi) of
   Eq. 27a goes out through the signal ``J_recip`` to the crank's inertia;
+  ``connecting_rod`` chooses the lumped two-mass rod or the rigid-body rod of
+  Appendix A for both (``connecting_rod.slider_crank_torque``);
 * ``intake``, ``exhaust`` (gas): to the valves;
 * ``jet_intake``, ``jet_exhaust`` (signals): kinetic energy of the entering jets;
 * ``fuel`` (:class:`~.injector.FuelPort`): injection rate and spray data;
@@ -66,6 +68,8 @@ _GEOM = ["geometry.bore", "geometry.crank_radius", "geometry.rod_length",
          "geometry.compression_ratio", "masses.piston", "masses.rod", "masses.rod_reciprocating",
          "ambient.crankcase_pressure"]
 
+_RIGID_ROD = ["masses.rod_cg_from_crankpin", "masses.rod_inertia"]
+
 WALLS = ("liner", "head", "piston")
 
 
@@ -73,13 +77,20 @@ class Cylinder(Component):
     """One cylinder's gas, combustion, heat transfer, turbulence and slider-crank."""
 
     def __init__(self, name, medium, offset=0.0, params=None, heat_transfer=True,
-                 co_equilibrium=True, p0=2.0e5, T0=340.0, f0=0.0, w_nominal=120.0):
+                 co_equilibrium=True, p0=2.0e5, T0=340.0, f0=0.0, w_nominal=120.0,
+                 connecting_rod="lumped"):
         super().__init__(name)
+        if connecting_rod not in rod.ROD_MODELS:
+            raise ValueError(f"connecting_rod must be one of {rod.ROD_MODELS}, "
+                             f"got {connecting_rod!r}")
         self.medium = medium
         self.heat_transfer = heat_transfer
         self.co_equilibrium = co_equilibrium
+        self.connecting_rod = connecting_rod
+        # the rigid rod (Appendix A) also needs its centre of gravity and moment of inertia
         self.p = declare(self, params, _COMBUSTION + _TURB + _GEOM
-                         + (_HEAT if heat_transfer else []))
+                         + (_HEAT if heat_transfer else [])
+                         + (_RIGID_ROD if connecting_rod == "rigid_body" else []))
         self.parameter("offset", offset, "rad", (-8 * math.pi, 8 * math.pi),
                        "crankshaft angle of this cylinder's firing TDC", "D", "firing order")
         self.parameter("eps_m", 1e-6, "kg/s", (1e-12, 1e-2),
@@ -287,14 +298,19 @@ class Cylinder(Component):
             eq.define(s.heat_flux, 0.0)
         eq.define(s.heat_loss_rate, Q)
 
-        # --- slider-crank: Eq. 28 at zero crank acceleration; G(phi) of Eq. 27a goes out
-        m_l = g("masses.piston") + g("masses.rod_reciprocating")
-        m_r = g("masses.rod") - g("masses.rod_reciprocating")
-        parts28 = rod.engine_torque_lumped(phi, w, 0.0, s.p, g("ambient.crankcase_pressure"),
-                                           bore, r, L, m_l, m_r)
+        # --- slider-crank: Eq. 28 at zero crank acceleration; G(phi) of Eq. 27a goes out.
+        # Lumped rod or rigid rod (Appendix A); either way the eps-part of the inertia torque
+        # is carried by J_recip in the crank's inertia, so Eq. 27a stays exact
+        # (connecting_rod.slider_crank_torque)
+        rigid = self.connecting_rod == "rigid_body"
+        parts28, J_recip = rod.slider_crank_torque(
+            self.connecting_rod, phi, w, s.p, g("ambient.crankcase_pressure"), bore, r, L,
+            g("masses.piston"), g("masses.rod"), g("masses.rod_reciprocating"),
+            g("masses.rod_cg_from_crankpin") if rigid else None,
+            g("masses.rod_inertia") if rigid else None)
         eq.define(s.torque, parts28.total)
         eq.define(s.crank.tau, -s.torque)
-        eq.define(s.J_recip.value, kin.reciprocating_inertia(phi, m_l, r, L))
+        eq.define(s.J_recip.value, J_recip)
         eq.define(s.pressure.value, s.p)
 
         # --- balances

@@ -24,6 +24,7 @@ import math
 from ..core.component import Model
 from ..core.signals import ExternalInput
 from ..crank import kinematics as kin
+from ..crank.bearing_components import add_bearing_loads
 from ..cylinder.cylinder import WALLS, Cylinder
 from ..cylinder.injector import Injector
 from ..cylinder.test_bed import wall_areas
@@ -37,16 +38,17 @@ from ..intake.aftercooler import Aftercooler
 from ..rotational import ConstantSpeed, Inertia, SpeedDependentLoad
 from ..turbo import maps
 from ..turbo.components import Compressor, Turbine
-from .crank_inertia import CrankInertia
+from .crankshaft import build_crankshaft
 from .fuel_pump import FuelPumpMap
 from .governor import Governor
 from .mean_friction import MeanFmepFriction
 
 RPM = 2.0 * math.pi / 60.0
 #: crankshaft models a scenario can choose (models.crankshaft)
-CRANKSHAFT_MODELS = ("rigid",)
-#: connecting-rod models a scenario can choose (models.connecting_rod)
-CONNECTING_ROD_MODELS = ("lumped",)
+CRANKSHAFT_MODELS = ("rigid", "two_mass", "chain")
+#: connecting-rod models a scenario can choose (models.connecting_rod): lumped two-mass rod
+#: or rigid body (paper Appendix A); the bearing loads use the lumped rod either way (Eq. 5-9)
+CONNECTING_ROD_MODELS = ("lumped", "rigid_body")
 CHARGE_PIPE_VOLUME = 0.005  # m^3, D: compressor outlet pipe and cooler inlet tank
 
 
@@ -75,6 +77,12 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
     ``"detailed"`` (Taraza per cylinder at its own phase, Eq. 11-26).  The
     Chen-Flynn component is present in both, so its fmep is always in the
     results for comparison; only the chosen one acts on the crank.
+
+    ``crankshaft`` (transient mode): ``"rigid"`` (footnote 3, total inertia),
+    ``"two_mass"`` (Eq. 27a/b: engine side, coupling, brake inertia) or
+    ``"chain"`` (a throw per cylinder, flywheel, coupling, brake); see
+    :mod:`.crankshaft`.  The brake acts on the load side; the component named
+    ``crank`` is the engine-side reference (the flywheel for the chain).
     """
     if friction not in ("mean_fmep", "detailed"):
         raise ValueError(f"friction must be 'mean_fmep' or 'detailed', got {friction!r}")
@@ -138,12 +146,12 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
     # governor, fuel pump); ``throw_of[c]`` is the flange cylinder c drives, ``accel_of[c]`` the
     # signal of that throw's acceleration (for the bearing loads) or None in dyno mode, and
     # ``recip_of[c]`` the RealInput taking the cylinder's reciprocating inertia (transient only).
+    # ``load_flange`` is where the brake acts: the crank itself for the rigid shaft, the load
+    # mass behind the coupling for the elastic ones (crankshaft.py, paper Eq. 27a/b).
     if mode == "transient":
-        crank = model.add(CrankInertia("crank", v("crankshaft.total_inertia"), n_recip=n, w0=w0))
-        shaft = crank.flange
-        throw_of = {c: shaft for c in cylinders}
-        accel_of = {c: crank.accel for c in cylinders}
-        recip_of = {c: crank.recip[k] for k, c in enumerate(cylinders)}
+        train = build_crankshaft(model, P, crankshaft, cylinders, w0=w0)
+        shaft, load_flange = train.shaft, train.load_flange
+        throw_of, accel_of, recip_of = train.throw_of, train.accel_of, train.recip_of
     elif mode == "dyno":
         crank = model.add(ConstantSpeed("crank", w0))
         shaft = crank.flange
@@ -178,8 +186,12 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
         "friction", [offsets[c] for c in cylinders],
         n * kin.swept_volume(v("geometry.bore"), v("geometry.crank_radius")),
         2 * v("geometry.crank_radius"), v("friction.chen_flynn.alpha"),
-        v("friction.chen_flynn.beta"), v("friction.chen_flynn.gamma")))
+        v("friction.chen_flynn.beta"), v("friction.chen_flynn.gamma"),
+        # on the chain each throw takes its equal share of the mean friction torque
+        n_throws=n if mode == "transient" and crankshaft == "chain" else 0))
     model.connect(shaft, fric.crank)
+    for k, c in enumerate(cylinders if fric.n_throws else []):
+        model.connect(throw_of[c], fric.throws[k])
     if friction == "detailed":
         # the Chen-Flynn figures stay in the results for comparison, without acting
         fric.set_parameter("active", 0.0)
@@ -187,7 +199,7 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
     for k, c in enumerate(cylinders):
         off = offsets[c]
         cyl = model.add(Cylinder(f"cyl{c}", gas, offset=off, params=P, p0=p_boost,
-                                 T0=T_in0 + 30.0))
+                                 T0=T_in0 + 30.0, connecting_rod=connecting_rod))
         iv = model.add(Valve(f"iv{c}", gas, "inlet", offset=off, params=P))
         ev = model.add(Valve(f"ev{c}", gas, "exhaust", offset=off, params=P))
         inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, use_input=True, params=P,
@@ -214,6 +226,10 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
                                           params=P))
             model.connect(getattr(cyl, part), wall.heat)
 
+    # ---- bearing loads (Eq. 5-10) per cylinder and per main journal, read-outs of the crank
+    add_bearing_loads(model, cylinders, offsets, throw_of, accel_of,
+                      {c: model.children[f"cyl{c}"].pressure for c in cylinders}, P)
+
     # ---- load (Eq. 29): tau = C1 + C2 w^C3 scaled by the load fraction input
     if mode == "transient":
         C3 = v("load.C3")
@@ -225,5 +241,5 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
         frac = model.add(ExternalInput("load_fraction", load_fraction0, "1",
                                        "load as a fraction of full load at the initial speed"))
         model.connect(frac.out, brake.scale)
-        model.connect(shaft, brake.flange)
+        model.connect(load_flange, brake.flange)
     return model

@@ -31,13 +31,21 @@ class MeanFmepFriction(Component):
     With k_up = 2000 1/s the detected peak is within about 0.1 % of the true
     one (the pressure is flat at its maximum); the windows are smooth periodic
     bumps.  Gradients through it are ordinary derivatives of a smooth ODE.
+
+    ``n_throws`` = 0 (rigid and two-mass shafts): the whole torque acts on the
+    flange ``crank``.  ``n_throws`` = m (chain shaft): ``crank`` only senses the
+    reference angle and speed (no torque), and each flange ``throws[i]`` takes
+    an equal share tau / m at its own speed: the paper gives the engine's mean
+    fmep, not its split, so equal cylinders share it equally.
     """
 
     def __init__(self, name, offsets, swept_volume_total, stroke, alpha=0.111e5, beta=0.004,
                  gamma=0.1136e5, p0=60e5, k_up=2000.0, k_reset=200.0, k_sample=200.0,
-                 grade="P", source="paper Appendix B; units engine-data.md section 4"):
+                 grade="P", source="paper Appendix B; units engine-data.md section 4",
+                 n_throws=0):
         super().__init__(name)
         self.n = len(offsets)
+        self.n_throws = int(n_throws)
         self.parameter("alpha", alpha, "Pa", (0.0, 5e5), "Chen-Flynn constant term", grade, source)
         self.parameter("beta", beta, "1", (0.0, 0.1), "Chen-Flynn peak-pressure coefficient",
                        grade, source)
@@ -65,6 +73,7 @@ class MeanFmepFriction(Component):
         self.pressure = [self.port(RealInput(f"p{i + 1}", "Pa", nominal=1e6))
                          for i in range(self.n)]
         self.crank = self.port(Flange("crank"))
+        self.throws = [self.port(Flange(f"throw{i + 1}")) for i in range(self.n_throws)]
 
     def equations(self, s, eq):
         deg = math.pi / 180.0
@@ -84,4 +93,10 @@ class MeanFmepFriction(Component):
         u_mean = s.stroke * w / math.pi
         eq.define(s.fmep, chen_flynn.chen_flynn_fmep(s.p_max, u_mean, s.alpha, s.beta, s.gamma))
         eq.define(s.torque, chen_flynn.fmep_to_torque(s.fmep, s.V_d))
-        eq.define(s.crank.tau, s.active * s.torque * smooth_sign(w, 1.0))
+        if not self.n_throws:
+            eq.define(s.crank.tau, s.active * s.torque * smooth_sign(w, 1.0))
+            return
+        eq.define(s.crank.tau, 0.0)
+        for i in range(self.n_throws):
+            f = getattr(s, f"throw{i + 1}")
+            eq.define(f.tau, s.active * s.torque / self.n_throws * smooth_sign(f.w, 1.0))

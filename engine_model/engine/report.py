@@ -19,6 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..crank.bearing_analysis import add_bearing_columns, bearing_summary
+from .crankshaft import twist_columns
+
 RPM = 2.0 * math.pi / 60.0
 LHV = 42.5e6
 
@@ -68,8 +71,8 @@ def cycle_table(result):
                "p_max_bar": max(float(np.max(tr[f"{c}.p"][sel])) for c in cyl) / 1e5,
                "compressor_out_of_map": float(np.max(tr["compressor.out_of_map"][sel])),
                "turbine_out_of_map": float(np.max(tr["turbine.out_of_map"][sel]))}
+        row.update(twist_columns(tr, sel, ts))  # shaft twist, when the shaft is elastic
         fuel_total = air = exhaust = burnt = work = 0.0
-        energy_err = 0.0
         for c in cyl:
             f = delta(f"{c}.fuel_injected_total")
             row[f"fuel_{c}_mg"] = f * 1e6
@@ -78,19 +81,13 @@ def cycle_table(result):
             exhaust += delta(f"{c}.mass_exhaust")
             burnt += delta(f"{c}.fuel_burnt_total")
             work += delta(f"{c}.work")
-            # first law of the cylinder over the cycle, from its own accumulators
-            dU = delta(f"{c}.U")
-            terms = (delta(f"{c}.fuel_energy") + delta(f"{c}.enthalpy_intake")
-                     - delta(f"{c}.enthalpy_exhaust") - delta(f"{c}.work")
-                     - delta(f"{c}.heat_loss"))
-            energy_err = max(energy_err, abs(dU - terms) / max(f * LHV, 1.0))
         row["fuel_total_mg"] = fuel_total * 1e6
         row["imep_bar"] = work / swept / 1e5
         row["air_fuel_ratio"] = air / fuel_total if fuel_total > 0 else math.inf
-        # gas-path mass balance: air in + fuel burnt = exhaust out + change stored in cylinders
-        stored = sum(delta(f"{c}.m") for c in cyl)
-        row["mass_balance_error"] = (air + burnt - exhaust - stored) / max(exhaust, 1e-12)
-        row["energy_balance_error"] = energy_err
+        # the balances (filled in below from the traced flows, see balances.py): the worst
+        # gas-path mass residual and the worst energy residual (cylinders, engine) of the cycle
+        row["mass_balance_error"] = math.nan
+        row["energy_balance_error"] = math.nan
         flags = []
         if row["compressor_out_of_map"] > 1e-3:
             flags.append("compressor outside its map")
@@ -98,10 +95,83 @@ def cycle_table(result):
             flags.append("turbine outside its map")
         row["flags"] = "; ".join(flags)
         rows.append(row)
+    # per-cycle maximum load, its crank angle and the loading rate of each bearing (Fig. 11)
+    add_bearing_columns(result, rows)
+    add_balance_columns(result, rows)
     return rows
 
 
-def summarise(rows, speed_initial_rpm, engine_time_s, wall_time_s, complete, reason):
+def add_balance_columns(result, rows):
+    """Mass and energy balance residuals of each cycle (columns; see :mod:`.balances`)."""
+    from . import balances
+
+    spec = result.extra.get("balance_spec")
+    if spec is None or not rows:
+        return
+    tr = result.trace
+    t, phi = tr["time"], tr["crank.phi"]
+    spans = [tuple(np.interp([4 * math.pi * (r["cycle"] - 1), 4 * math.pi * r["cycle"]], phi, t))
+             for r in rows]
+    for row, bal in zip(rows, balances.cycle_balances(tr.__getitem__, t, spec, spans)):
+        row["mass_balance_error"] = bal["mass_balance_gas_path"]
+        row["energy_balance_error"] = balances.worst([bal])[1]
+        row.update(bal)
+        row["balance_warnings"] = "; ".join(balances.warnings_for(bal))
+
+
+def outcome_of(complete, reason):
+    """Short outcome of a run: completed, integrator failure, stalled, over-speed."""
+    if complete:
+        return "completed"
+    for key in ("integrator failure", "stalled", "over-speed"):
+        if reason.startswith(key):
+            return key
+    return reason.split(":")[0]
+
+
+def _cycle_list(ks):
+    """[1, 2, 3, 7] -> '1-3, 7'."""
+    out, start, prev = [], None, None
+    for k in ks + [None]:
+        if start is not None and (k is None or k != prev + 1):
+            out.append(f"{start}" if start == prev else f"{start}-{prev}")
+            start = None
+        if k is not None and start is None:
+            start = k
+        prev = k
+    return ", ".join(out)
+
+
+def run_warnings(rows):
+    """Warnings of a run, one line per kind: operation outside the maps, balances."""
+    from . import balances
+
+    out = []
+    for key, what in (("compressor_out_of_map", "compressor outside its map"),
+                      ("turbine_out_of_map", "turbine outside its map")):
+        ks = [r["cycle"] for r in rows if r.get(key, 0.0) > 1e-3]
+        if ks:
+            worst = max(r[key] for r in rows)
+            out.append(f"{what} in cycle(s) {_cycle_list(ks)} (largest distance outside "
+                       f"{worst:.3g}); results there are extrapolated")
+    ks = [r["cycle"] for r in rows if abs(r.get("mass_balance_error", 0.0))
+          > balances.MASS_THRESHOLD or not math.isfinite(r.get("mass_balance_error", 0.0))]
+    if ks:
+        worst = max(abs(r["mass_balance_error"]) for r in rows)
+        out.append(f"gas-path mass balance beyond {balances.MASS_THRESHOLD:.1%} in cycle(s) "
+                   f"{_cycle_list(ks)} (worst {worst:.2e})")
+    ks = [r["cycle"] for r in rows if r.get("energy_balance_error", 0.0)
+          > balances.ENERGY_THRESHOLD or not math.isfinite(r.get("energy_balance_error", 0.0))]
+    if ks:
+        worst = max(r["energy_balance_error"] for r in rows)
+        out.append(f"energy balance beyond {balances.ENERGY_THRESHOLD:.1%} in cycle(s) "
+                   f"{_cycle_list(ks)} (worst {worst:.2e}; see the energy_balance_* columns)")
+    return out
+
+
+def summarise(rows, speed_initial_rpm, engine_time_s, complete, reason, failure=None):
+    """Headline numbers of a run.  Deterministic: no wall time, dates or host names
+    (those go to run_info.json), so two runs of one scenario give identical files."""
     speeds = np.array([r["speed_rpm"] for r in rows]) if rows else np.array([speed_initial_rpm])
     return {
         "speed_initial_rpm": round(float(speed_initial_rpm), 6),
@@ -111,17 +181,34 @@ def summarise(rows, speed_initial_rpm, engine_time_s, wall_time_s, complete, rea
         "droop_final_rpm": round(float(speed_initial_rpm - speeds[-1]), 6),
         "cycles": len(rows),
         "engine_time_s": round(float(engine_time_s), 6),
-        "wall_time_s": round(float(wall_time_s), 3),
         "complete": bool(complete),
-        "outcome": reason,
+        "outcome": outcome_of(complete, reason),
+        "reason": reason,
+        "failure": _rounded(failure) if failure else None,
+        "warnings": run_warnings(rows),
         "speed_min_cycle": int(np.argmin(speeds)) + 1 if rows else 0,
         "boost_initial_bar": round(rows[0]["boost_bar"], 6) if rows else None,
         "boost_final_bar": round(rows[-1]["boost_bar"], 6) if rows else None,
         "rack_final": round(rows[-1]["rack"], 6) if rows else None,
         "max_mass_balance_error": max((abs(r["mass_balance_error"]) for r in rows), default=0.0),
         "max_energy_balance_error": max((r["energy_balance_error"] for r in rows), default=0.0),
+        "max_energy_balance_error_engine": max((abs(r.get("energy_balance_engine", 0.0))
+                                                for r in rows), default=0.0),
         "cycles_outside_maps": sum(1 for r in rows if r["flags"]),
+        # maximum bearing loading rate over the run and peak bearing loads (when traced)
+        **bearing_summary(rows),
     }
+
+
+def _rounded(obj):
+    """Floats rounded to 6 significant digits, recursively (stable JSON)."""
+    if isinstance(obj, float):
+        return float(f"{obj:.6g}") if math.isfinite(obj) else str(obj)
+    if isinstance(obj, dict):
+        return {k: _rounded(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_rounded(v) for v in obj]
+    return obj
 
 
 def write_cycles_csv(rows, path):

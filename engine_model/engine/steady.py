@@ -45,6 +45,8 @@ class SteadyState:
     history: list = field(default_factory=list)
     wall_time_s: float = 0.0
     trace: object = None
+    #: balance residuals of the last cycle (see :mod:`.balances`)
+    balances: dict = field(default_factory=dict)
 
 
 def _outputs(n_cyl):
@@ -131,7 +133,9 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
     started = _time.perf_counter()
     v = params.value
     if load_fraction is not None:
-        torque = load_fraction * full_load_torque(params, speed_rpm * RPM)
+        # with fewer cylinders active the full-load torque scales with their number, as the
+        # brake's C2 does in build_engine (the single-cylinder version of paper Fig. 8)
+        torque = load_fraction * full_load_torque(params, speed_rpm * RPM) * n_cylinders / 6.0
     if torque is None and fuel is None:
         raise ValueError("give load_fraction, torque or fuel")
     fuel_fixed = fuel is not None
@@ -148,9 +152,15 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
                          friction=friction, connecting_rod=connecting_rod)
     dae = flatten(model, free=["turbo.J"])
     J_real = float(dae.info["turbo.J"].start)
+    from . import balances
+
+    cyl_names = sorted({n.split(".")[0] for n in dae.x_names if n.startswith("cyl")},
+                       key=lambda s: int(s[3:]))
+    spec = balances.prepare(dae, params, cyl_names, turbo_J=J_real)
     period = 4 * math.pi / (speed_rpm * RPM)
     grid = np.linspace(0.0, period, 721)
     outs = _outputs(n_cylinders) + [n for n in dae.x_names]
+    outs += [n for n in spec.names if n not in outs]
     sim = Simulator(dae, grid, outputs=outs, rtol=rtol, atol=atol)
     x = dict(x0) if x0 else None
     history = []
@@ -160,7 +170,13 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
     converged = False
     res = None
     cycle = 0
-    for cycle in range(1, max_cycles + 1):
+    # A cycle is cut at cylinder 1's firing TDC, and its injection starts before TDC: the fuel
+    # burnt in a cycle is the one commanded in the cycle before.  With six cylinders that lag
+    # concerns one sixth of the fuel and the secant below converges; with a single cylinder it
+    # concerns all of it and an update every cycle oscillates without end.  There the fuel is
+    # held for two cycles per update, so the second one shows the held fuel's torque.
+    hold = 2 if n_cylinders == 1 else 1
+    for cycle in range(1, hold * max_cycles + 1):
         fast = real_cycles == 0
         J = J_real / turbo_speedup if fast else J_real
         res = sim.run(x0=x, p={"turbo.J": J}, u={"fuel_cmd.value": fuel})
@@ -185,19 +201,26 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
                 converged = True
                 break
         prev = perf
-        if not fuel_fixed:
-            # secant on the fuel, the slope refreshed from the last two cycles
-            if len(history) >= 2 and abs(history[-1]["fuel_mg"] - history[-2]["fuel_mg"]) > 1e-3:
-                df = (history[-1]["fuel_mg"] - history[-2]["fuel_mg"]) * 1e-6
-                dT = history[-1]["brake_torque_Nm"] - history[-2]["brake_torque_Nm"]
+        if not fuel_fixed and cycle % hold == 0:
+            # secant on the fuel, the slope refreshed from the last two updates
+            if (len(history) > hold and abs(history[-1]["fuel_mg"]
+                                            - history[-1 - hold]["fuel_mg"]) > 1e-3):
+                df = (history[-1]["fuel_mg"] - history[-1 - hold]["fuel_mg"]) * 1e-6
+                dT = history[-1]["brake_torque_Nm"] - history[-1 - hold]["brake_torque_Nm"]
                 if dT / df > 0.2 * slope:
                     slope = dT / df
             fuel = max(fuel - (perf["brake_torque_Nm"] - torque) / slope, 1e-6)
         _wall_profiles(res, params, n_cylinders, x)
     perf = history[-1]
     state = SteadyState(speed_rpm, (load_fraction if load_fraction is not None else
-                                    perf["brake_torque_Nm"] / full_load_torque(params, speed_rpm * RPM)),
+                                    perf["brake_torque_Nm"] / full_load_torque(params, speed_rpm * RPM)
+                                    / (n_cylinders / 6.0)),
                         fuel, x, {k: perf[k] for k in perf if k not in ("cycle", "turbo_inertia")},
                         cycle, converged, history, _time.perf_counter() - started,
                         res if keep_trace else None)
+    if res is not None:
+        # the rotor inertia the last cycle ran with (reduced while the rotor is helped along)
+        spec.turbo_J = J
+        state.balances = balances.cycle_balances(res.__getitem__, res.t, spec,
+                                                 [(res.t[0], res.t[-1])])[0]
     return state

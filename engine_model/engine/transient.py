@@ -27,6 +27,7 @@ from ..core.flatten import flatten
 from ..core.simulate import IntegrationError, Simulator
 from ..crank import kinematics as kin
 from .assembly import RPM, build_engine
+from .crankshaft import initial_state as crankshaft_initial_state
 from .fuel_pump import rack_for_fuel
 from .steady import solve_steady
 
@@ -47,7 +48,94 @@ PER_CYLINDER_FRICTION = ["torque", "ring_pack_torque", "skirt_torque", "pra_torq
 
 #: further outputs traced whenever the DAE has them (glob patterns on output names, in this order):
 #: crank-train outputs such as shaft twist and bearing loads
-OPTIONAL_TRACE = []
+OPTIONAL_TRACE = [
+    # torsional deformation phi - phi_L of the elastic shafts (crankshaft.py) and, for the chain,
+    # the twist of each throw-to-throw segment; the brake's own speed w_L (Eq. 27b)
+    "coupling.phi_rel", "coupling.tau", "segment*.phi_rel", "load_inertia.w",
+    # bearing loads (Eq. 5-10, crank/bearing_components.py): magnitude and x, y of every
+    # bearing of every cylinder and main journal (the angles follow from x, y), and the crank
+    # acceleration each cylinder's loads used
+    "bearings*.*_total", "bearings*.*_end_[xy]", "bearings*.crank_pin_[xy]",
+    "main_journal*.*_total", "main_journal*.*_[xy]", "bearings*.eps",
+]
+
+
+#: pieces a failed cycle chunk is retried in (720 output intervals: 60 per piece)
+RETRY_PIECES = 12
+
+
+def _idas_message(err):
+    """The informative line of a CasADi/IDAS error (the flag and IDAS's own words)."""
+    lines = [ln.strip() for ln in str(err).splitlines() if ln.strip()]
+    for ln in reversed(lines):
+        if "IDA" in ln or "idas" in ln.lower():
+            # 'IDASolve returned "IDA_TOO_MUCH_WORK"' without CasADi's source path
+            return ln[ln.find("IDASolve"):] if "IDASolve" in ln else ln[-300:]
+    return (lines[-1] if lines else repr(err))[-300:]
+
+
+class _Pieces:
+    """Results of consecutive pieces joined into one chunk (``res[name]``, ``res.t``)."""
+
+    def __init__(self, parts):
+        self.t = np.concatenate([parts[0].t] + [p.t[1:] for p in parts[1:]])
+        self._parts = parts
+
+    def __getitem__(self, name):
+        ps = self._parts
+        return np.concatenate([ps[0][name]] + [p[name][1:] for p in ps[1:]])
+
+
+def furthest_from_nominal(dae, x, n=3):
+    """The ``n`` states (not accumulators or angles) with the largest |x| / nominal."""
+    rows = []
+    for name in dae.x_names:
+        inf = dae.info[name]
+        if inf.accumulator or name.endswith("phi") or name not in x:
+            continue
+        if ".ln_" in name and math.isfinite(x[name]) and abs(x[name]) < 30.0:
+            continue  # logarithms (of k, eps): nominal 1, values of 5-15 are ordinary
+        val = float(x[name])
+        ratio = abs(val) / abs(inf.nominal) if inf.nominal else abs(val)
+        if not math.isfinite(val):
+            ratio = math.inf
+        rows.append({"name": name, "value": val, "unit": inf.unit, "nominal": inf.nominal,
+                     "ratio": ratio})
+    rows.sort(key=lambda r: -r["ratio"] if math.isfinite(r["ratio"]) else -math.inf)
+    return rows[:n]
+
+
+def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max_num_steps, err):
+    """Integrate a failed chunk in pieces; returns (joined results or None, failure or None)."""
+    n_int = local.size - 1
+    step = n_int // RETRY_PIECES
+    sub = Simulator(dae, local[:step + 1], outputs=outputs, rtol=rtol, atol=atol,
+                    max_num_steps=max_num_steps)
+    parts, x_here, message = [], dict(x), None
+    for j in range(RETRY_PIECES):
+        seg = {k: np.asarray(val)[j * step:(j + 1) * step] for k, val in u.items()}
+        try:
+            r = sub.run(x0=x_here, u=seg, p=p_values, t_offset=t_now + local[j * step])
+        except IntegrationError as e:
+            message = _idas_message(e)
+            break
+        parts.append(r)
+        x_here = {nm: float(r[nm][-1]) for nm in dae.x_names}
+    res = _Pieces(parts) if parts else None
+    if message is None:
+        return res, None
+    phi = float(x_here.get("crank.phi", 0.0))
+    t_fail = t_now + local[len(parts) * step]
+    cycle = int(phi // (4 * math.pi)) + 1
+    deg = math.degrees(phi - 4 * math.pi * (cycle - 1))
+    worst = furthest_from_nominal(dae, x_here)
+    states = ", ".join(f"{r['name']} = {r['value']:.4g} {r['unit']} ({r['ratio']:.3g} x nominal)"
+                       for r in worst)
+    reason = (f"integrator failure in cycle {cycle} at crank angle {deg:.0f} deg of the cycle "
+              f"(t = {t_fail:.4f} s; IDAS: {message}); states furthest from nominal: {states}")
+    return res, {"reason": reason, "cycle": cycle, "crank_angle_deg": round(deg, 3),
+                 "crank_angle_total_deg": round(math.degrees(phi), 3), "time_s": round(t_fail, 6),
+                 "idas": message, "first_error": _idas_message(err), "states": worst}
 
 
 @dataclass
@@ -82,12 +170,20 @@ def _progress(k, n, cycle_row, started, stream=sys.stderr):
 def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=None,
                   rtol=1e-6, atol=1e-8, n_cylinders=6, steady=None, stall_rpm=None,
                   overspeed_rpm=None, free=(), p_values=None, on_cycle=None,
-                  friction="mean_fmep", crankshaft="rigid", connecting_rod="lumped"):
+                  friction="mean_fmep", crankshaft="rigid", connecting_rod="lumped",
+                  max_num_steps=20000):
     """Run ``cycles`` engine cycles; ``load_profile(t)`` gives the load fraction at time t.
 
     Returns a :class:`TransientResult`.  ``stall_rpm`` / ``overspeed_rpm`` end
     the run cleanly with that reason.  ``free`` parameters stay symbolic
-    (their values in ``p_values``), for sensitivities.
+    (their values in ``p_values``), for sensitivities.  ``max_num_steps``: IDAS
+    steps allowed per cycle chunk (and per piece of a retried chunk).
+
+    An IDAS failure ends the run cleanly too: the failed cycle is retried in
+    :data:`RETRY_PIECES` pieces (which often gets through: the step-size history
+    starts afresh); if a piece still fails, the trace is kept up to the last piece
+    that succeeded and ``result.extra["failure"]`` says where (cycle, crank angle,
+    time) and which states were furthest out of their nominal range there.
     """
     started = _time.perf_counter()
     v = params.value
@@ -106,6 +202,13 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
     x = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
     x["crank.w"] = w0
     x["crank.phi"] = 0.0
+    # an elastic shaft starts with the static twist of its segments under the initial load
+    # torque (a zero-twist start would ring at the shaft's natural frequency)
+    brake = model.children["brake"].parameters
+    tau0 = load_initial * (brake["C1"].value + brake["C2"].value * w0 ** brake["C3"].value)
+    cyl_numbers = sorted(int(nm[3:]) for nm in model.children
+                         if nm.startswith("cyl") and nm[3:].isdigit())
+    x.update(crankshaft_initial_state(params, crankshaft, cyl_numbers, tau0, w0))
     x["governor.s"] = 1.0 - rack0
     x["governor.s_dot"] = 0.0
     cyl_names = sorted({n.split(".")[0] for n in dae.x_names if n.startswith("cyl")},
@@ -120,6 +223,14 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
             if n not in seen and fnmatch.fnmatchcase(n, pat):
                 outs.append(n)
                 seen.add(n)
+    # what the per-cycle mass and energy balances need traced (see balances.py)
+    from . import balances
+
+    spec = balances.prepare(dae, params, cyl_names)
+    for n in spec.names:
+        if n not in seen:
+            outs.append(n)
+            seen.add(n)
     chunks = {n: [] for n in outs + ["time"]}
     t_now, w_now = 0.0, w0
     reason, complete = "completed", True
@@ -128,8 +239,10 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
     n_pts = 721
     period = 4 * math.pi / w0
     local = np.linspace(0.0, period, n_pts)
-    sim = Simulator(dae, local, outputs=outs + [n for n in dae.x_names if n not in outs],
-                    rtol=rtol, atol=atol, max_num_steps=20000)
+    sim_outputs = outs + [n for n in dae.x_names if n not in outs]
+    sim = Simulator(dae, local, outputs=sim_outputs, rtol=rtol, atol=atol,
+                    max_num_steps=max_num_steps)
+    failure = None
     # chunks last one cycle at the initial speed; run until the crank has turned through the
     # requested number of whole cycles (a drooping engine needs a chunk or two more)
     k = 0
@@ -141,8 +254,18 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
         try:
             res = sim.run(x0=x, u=u, p=p_values, t_offset=t_now)
         except IntegrationError as err:
-            reason, complete = f"integrator failure in cycle {k}: {err}", False
-            break
+            if log is not None:
+                log(f"IDAS failed in chunk {k} ({_idas_message(err)}); retrying it in "
+                    f"{RETRY_PIECES} pieces")
+            res, failure = _retry_in_pieces(dae, local, sim_outputs, x, u, p_values, t_now,
+                                            rtol, atol, max_num_steps, err)
+            if failure is not None:
+                if res is not None:
+                    for n in outs:
+                        chunks[n].append(res[n] if not chunks[n] else res[n][1:])
+                    chunks["time"].append(res.t if not chunks["time"] else res.t[1:])
+                reason, complete = failure["reason"], False
+                break
         for n in outs:
             chunks[n].append(res[n] if not chunks[n] else res[n][1:])
         chunks["time"].append(res.t if not chunks["time"] else res.t[1:])
@@ -175,7 +298,7 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
     result = TransientResult(trace, units, [], {}, complete, reason, steady,
                            {"dae": dae, "swept_volume": swept, "cylinders": cyl_names,
                             "wall_time_s": _time.perf_counter() - started,
-                            "final_state": x})
+                            "final_state": x, "balance_spec": spec, "failure": failure})
     if trace:
         result.cycles = cycle_table(result)[:cycles]
     return result

@@ -59,8 +59,8 @@ def test_existing_output_directory_is_not_overwritten_without_force(tmp_path):
 
 def test_model_choice_not_yet_available_is_refused_clearly(tmp_path):
     r = run_cli("run", "scenarios/load_increase_10_75.toml", "--out", str(tmp_path / "o"),
-                "--set", "models.crankshaft=chain")
-    assert r.returncode == 2 and "models.crankshaft" in r.stderr and "chain" in r.stderr
+                "--set", "models.fuel_system=detailed")
+    assert r.returncode == 2 and "models.fuel_system" in r.stderr and "detailed" in r.stderr
 
 
 @pytest.mark.slow
@@ -71,8 +71,11 @@ def test_main_command_runs_the_10_75_transient(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
     for key in ("speed_initial_rpm", "speed_min_rpm", "speed_final_rpm", "droop_max_rpm",
-                "droop_final_rpm", "cycles", "engine_time_s", "wall_time_s"):
+                "droop_final_rpm", "cycles", "engine_time_s", "outcome", "warnings"):
         assert key in summary
+    # wall time and dates live in run_info.json, so summary.json is deterministic
+    assert "wall_time_s" not in summary
+    assert json.loads((out / "run_info.json").read_text())["wall_time_s"] > 0
     assert summary["complete"] and summary["cycles"] >= 100
     print(json.dumps(summary, indent=1))
     # governor droop speed: the paper ends near 1140 rpm

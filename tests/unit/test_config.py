@@ -207,7 +207,7 @@ class TestDefaultEngine:
         ("engine.max_torque", 1520.0, "P"), ("engine.max_torque_speed", 1250 * RPM, "P"),
         ("engine.speed_min", 1000 * RPM, "P"), ("engine.speed_max", 1500 * RPM, "P"),
         ("crankshaft.total_inertia", 15.6, "P"), ("crankshaft.engine_inertia", 10.225, "P"),
-        ("crankshaft.brake_inertia", 5.375, "P"), ("crankshaft.stiffness", 5e5, "D"),
+        ("crankshaft.brake_inertia", 5.375, "P"), ("crankshaft.stiffness", 7.8e5, "D"),
         ("crankshaft.damping", 130.0, "D"), ("crankshaft.first_mode_frequency", 75.0, "P"),
         ("combustion.lhv", 42.5e6, "P"), ("geometry.compression_ratio", 17.7, "D"),
         ("geometry.rod_length", 0.340, "D"), ("masses.piston", 5.0, "D"),
@@ -702,7 +702,7 @@ class TestScenarios:
         base = SCENARIO.replace('type = "step"\nfinal_load_fraction = 0.75\nstart_cycle = 2',
                                 'type = "table"\npoints = POINTS')
         for pts, expect in (("[[0, 0.1], [0, 0.2]]", "row 2: time 0 s must be later than 0 s of row 1"),
-                            ("[[0, 0.1], [1, 1.2]]", "row 2: load fraction 1.2 is outside [0, 1]"),
+                            ("[[0, 0.1], [1, 1.6]]", "row 2: load fraction 1.6 is outside [0, 1.5]"),
                             ("[[0, 0.1], [1]]", "row 2 ([1]) must be a pair"),
                             ("[[0, 0.1]]", "needs at least 2 rows")):
             msg = scenario_errors(tmp_path, base.replace("POINTS", pts))

@@ -1,0 +1,148 @@
+"""Extreme but valid scenarios run to a clean end with a stated outcome (issue 7, acceptance 2).
+
+Each scenario of scenarios/extreme/ is run through the command line, as a test-bed engineer
+would, and must end without a traceback, with the outcome stated in summary.json and with
+every cycle's balances within their thresholds (gas-path mass 0.1 %, energy of each cylinder
+and of the engine 0.5 %).  The six-cylinder engine's balances are also asserted for a steady
+state and a short transient.  All slow (minutes each; the 500-cycle run about 20-25 minutes).
+
+Measured outcomes (2 cores shared, nice 19) are listed in the report of issue 7 and in the
+README; the expectations below are the physical ones, with margins.
+"""
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+EXTREME = ROOT / "scenarios" / "extreme"
+MASS, ENERGY = 1e-3, 5e-3
+
+
+def run_scenario(name, tmp_path):
+    out = tmp_path / name
+    r = subprocess.run([sys.executable, "-m", "engine_model", "run", str(EXTREME / f"{name}.toml"),
+                        "--out", str(out), "--quiet"], cwd=ROOT, capture_output=True, text=True,
+                       timeout=3600)
+    assert "Traceback" not in r.stderr, r.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    rows = list(csv.DictReader(open(out / "cycles.csv")))
+    print(name, json.dumps({k: summary[k] for k in ("outcome", "reason", "cycles",
+                                                     "speed_min_rpm", "speed_final_rpm",
+                                                     "max_mass_balance_error",
+                                                     "max_energy_balance_error", "warnings")}))
+    return r, summary, rows
+
+
+def assert_balances(rows):
+    assert rows
+    for r in rows:
+        assert abs(float(r["mass_balance_gas_path"])) < MASS, r["cycle"]
+        energies = [abs(float(v)) for k, v in r.items() if k.startswith("energy_balance_")]
+        assert energies and max(energies) < ENERGY, r["cycle"]
+
+
+def assert_completed(r, summary, rows):
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert summary["complete"] is True and summary["outcome"] == "completed"
+    assert summary["cycles"] == len(rows)
+    assert_balances(rows)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, final", [("step_10_100", 1.00), ("step_10_110", 1.10)])
+def test_load_step_to_full_load_and_overload(tmp_path, name, final):
+    """The rack opens towards the full-load stop (measured: 0.93 at 100 %, 1.0 at 110 %) and the
+    speed falls until the quadratic brake's torque meets the engine's (measured: 1127.4 and
+    1120.4 rpm after a dip to 1124.1 and 1105.5 rpm); the engine neither stalls nor fails."""
+    r, summary, rows = run_scenario(name, tmp_path)
+    assert_completed(r, summary, rows)
+    speed = summary["speed_final_rpm"]
+    assert 800.0 < speed < 1180.0
+    if final > 1.0:
+        assert speed < 1180.0 / math.sqrt(final) + 30.0
+    # the last ten cycles are settled (within 0.5 %)
+    last = [float(x["speed_rpm"]) for x in rows[-10:]]
+    assert (max(last) - min(last)) / speed < 5e-3
+
+
+@pytest.mark.slow
+def test_cold_oil_with_detailed_friction(tmp_path):
+    """Oil at 20 degC: higher friction (fmep) than at 90 degC, and the run still completes."""
+    r, summary, rows = run_scenario("cold_oil_20C", tmp_path)
+    assert_completed(r, summary, rows)
+    assert summary["speed_final_rpm"] > 900.0
+
+
+@pytest.mark.slow
+def test_low_total_inertia(tmp_path):
+    """3 kg m^2 instead of 15.6: the run completes, but it does not settle.
+
+    Measured: from about cycle 20 the governor (tuned with the paper's 15.6 kg m^2) hunts,
+    the speed swinging between about 1108 and 1150 rpm with a period of three cycles and the
+    rack between 0.63 and 0.90, while the balances stay closed (below 2e-4).  The test holds
+    that outcome: complete, balanced, bounded (no stall, no run-away), and hunting (so that a
+    change that damps it shows here and the statement is revisited).
+    """
+    r, summary, rows = run_scenario("low_inertia_3", tmp_path)
+    assert_completed(r, summary, rows)
+    speeds = [float(x["speed_rpm"]) for x in rows]
+    assert 1050.0 < min(speeds) and max(speeds) < 1200.0
+    last = speeds[-12:]
+    assert (max(last) - min(last)) / (sum(last) / len(last)) > 1e-2  # still hunting
+
+
+@pytest.mark.slow
+def test_linear_load(tmp_path):
+    """C3 = 1: the load torque falls only linearly with the speed; the run completes."""
+    r, summary, rows = run_scenario("linear_load", tmp_path)
+    assert_completed(r, summary, rows)
+    assert 1000.0 < summary["speed_final_rpm"] < 1180.0
+
+
+@pytest.mark.slow
+def test_500_cycles_of_steady_running_do_not_drift(tmp_path):
+    """No load change for 500 cycles: the mean speed of the last 50 cycles differs from that
+    of cycles 11-60 by less than 0.1 %, and from cycle 11 on no cycle is more than 0.1 % from
+    the initial speed.
+
+    Measured: drift 3e-7 (1179.9973 -> 1179.9977 rpm), but cycle 1 runs at 1183.2 rpm
+    (+0.27 %): the hand-over from the dynamometer-held steady state to the governed crank
+    is not seamless; from cycle 2 on the speed stays within 0.03 rpm.  Hence cycles 1-10
+    are left out of the second check (and the first is checked loosely).
+    """
+    r, summary, rows = run_scenario("steady_500", tmp_path)
+    assert_completed(r, summary, rows)
+    assert len(rows) == 500
+    speeds = [float(x["speed_rpm"]) for x in rows]
+    early, late = sum(speeds[10:60]) / 50, sum(speeds[-50:]) / 50
+    assert abs(late - early) / early < 1e-3
+    assert max(abs(s - 1180.0) for s in speeds[10:]) / 1180.0 < 1e-3
+    assert abs(speeds[0] - 1180.0) / 1180.0 < 5e-3
+
+
+@pytest.mark.slow
+def test_six_cylinder_balances_in_steady_state_and_short_transient():
+    """solve_steady (its last, real-inertia cycle) and 3 cycles of the 10 -> 75 % step."""
+    from engine_model.config.scenario import load_scenario
+    from engine_model.engine import balances
+    from engine_model.engine.steady import solve_steady
+    from engine_model.engine.transient import run_transient
+
+    sc = load_scenario(ROOT / "scenarios" / "load_increase_10_75.toml")
+    steady = solve_steady(sc.parameters, 1180.0, 0.75, keep_trace=True)
+    assert steady.converged
+    m, e = balances.worst([steady.balances])
+    print("steady 1180 rpm 75 %:", steady.balances)
+    assert m < MASS and e < ENERGY
+    start = solve_steady(sc.parameters, 1180.0, 0.10)
+    res = run_transient(sc.parameters, speed_rpm=1180.0, load_initial=0.10,
+                        load_profile=sc.load_fraction, cycles=3, steady=start)
+    assert res.complete and len(res.cycles) == 3
+    for row in res.cycles:
+        print({k: v for k, v in row.items() if "balance" in k})
+    assert_balances([{k: str(v) for k, v in row.items()} for row in res.cycles])

@@ -1,0 +1,282 @@
+"""Reliability of runs (issue 7): failures end cleanly, outputs stay safe, balances, determinism.
+
+Fast: the engine here is the single-cylinder version (``engine.cylinders_active = 1``, paper
+Fig. 8), which builds and integrates in a second or two, started from a rough steady state
+(``--steady-cycles`` / ``max_cycles`` small) -- the mechanisms under test do not depend on how
+well the start is converged.  The six-cylinder engine's balances are asserted in
+tests/physics/test_extreme_scenarios.py (slow).
+"""
+import csv
+import json
+import math
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIO = ROOT / "scenarios" / "load_increase_10_75.toml"
+ONE_CYL = ["--set", "engine.cylinders_active=1"]
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "engine_model", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300, **kw)
+
+
+# ---------------------------------------------------------------- in-process runs
+@pytest.fixture(scope="module")
+def engine():
+    """Scenario, a rough steady start of the single-cylinder engine, and a 3-cycle transient."""
+    from engine_model.config.scenario import apply_sets, load_scenario
+    from engine_model.engine.steady import solve_steady
+    from engine_model.engine.transient import run_transient
+
+    sc = apply_sets(load_scenario(SCENARIO), ["engine.cylinders_active=1"])
+    steady = solve_steady(sc.parameters, 1180.0, 0.1, n_cylinders=1, max_cycles=2)
+
+    def run(cycles=3, profile=sc.load_fraction, **kw):
+        return run_transient(sc.parameters, speed_rpm=1180.0, load_initial=0.1,
+                             load_profile=profile, cycles=cycles, n_cylinders=1, steady=steady,
+                             log=lambda msg: None, **kw)
+
+    return {"scenario": sc, "steady": steady, "run": run, "base": run()}
+
+
+def _write_and_read(res, tmp_path):
+    """Write a result as the CLI does and read every file back."""
+    import h5py
+
+    from engine_model.engine import report
+
+    summary = report.summarise(res.cycles, 1180.0, float(res.trace["time"][-1]), res.complete,
+                               res.reason, res.extra.get("failure"))
+    report.write_json(summary, tmp_path / "summary.json")
+    report.write_cycles_csv(res.cycles, tmp_path / "cycles.csv")
+    report.write_trace_h5(res, tmp_path / "trace.h5")
+    figures = report.plot_cycles(res.cycles, tmp_path)
+    back = json.loads((tmp_path / "summary.json").read_text())
+    rows = list(csv.DictReader(open(tmp_path / "cycles.csv")))
+    with h5py.File(tmp_path / "trace.h5") as f:
+        t_end = float(f["time"][-1])
+    return back, rows, t_end, figures
+
+
+def test_integrator_failure_mid_run_keeps_the_cycles_before_and_says_where(engine, tmp_path):
+    """A real IDAS failure in cycle 2: the load input turns NaN there.
+
+    NaN reaches IDAS through the residual (the same path as a model blowing up: IDAS gets
+    residuals it cannot use and gives up with IDA_REP_RES_ERR); retrying the chunk in pieces
+    gets through the pieces before the NaN and fails at it.  The run must end cleanly with
+    the cycle, the crank angle and the states furthest from nominal, keeping cycle 1.
+    """
+    period = 4 * math.pi / (1180.0 * 2 * math.pi / 60)
+    res = engine["run"](cycles=3, profile=lambda t: 0.75 if t < 1.5 * period else math.nan)
+    assert not res.complete
+    fail = res.extra["failure"]
+    assert res.reason.startswith("integrator failure in cycle 2 at crank angle")
+    assert fail["cycle"] == 2 and 0.0 <= fail["crank_angle_deg"] < 720.0
+    # the failure lies where the NaN starts (1.5 cycles at the initial speed), within a piece
+    assert abs(fail["time_s"] - 1.5 * period) < period / 12 + 1e-9
+    assert "IDA" in fail["idas"] and "states furthest from nominal" in res.reason
+    assert len(fail["states"]) == 3 and all(s["name"] in res.reason for s in fail["states"])
+    assert len(res.cycles) == 1  # cycle 1 is complete and kept
+    summary, rows, t_end, figures = _write_and_read(res, tmp_path)
+    assert summary["complete"] is False and summary["outcome"] == "integrator failure"
+    assert summary["failure"]["cycle"] == 2 and summary["cycles"] == 1 and len(rows) == 1
+    assert t_end == pytest.approx(fail["time_s"], abs=1e-6)  # the trace reaches the failure
+    assert all(f.stat().st_size > 0 for f in figures)
+
+
+def test_stall_and_over_speed_end_cleanly_with_readable_results(engine, tmp_path):
+    """The limits are set around the running speed so that each trips after the first chunk."""
+    for kw, outcome in (({"stall_rpm": 1179.0}, "stalled"), ({"overspeed_rpm": 1150.0},
+                                                             "over-speed")):
+        res = engine["run"](cycles=5, **kw)
+        assert not res.complete and res.reason.startswith(outcome), res.reason
+        out = tmp_path / outcome
+        out.mkdir()
+        summary, rows, t_end, _ = _write_and_read(res, out)
+        assert summary["outcome"] == outcome and summary["complete"] is False
+        assert len(rows) == summary["cycles"] and t_end > 0
+
+
+def test_balances_close_in_the_transient_and_the_steady_state(engine):
+    from engine_model.engine import balances
+
+    rows = engine["base"].cycles
+    assert len(rows) == 3
+    for r in rows:
+        assert abs(r["mass_balance_gas_path"]) < balances.MASS_THRESHOLD, r
+        assert abs(r["energy_balance_cyl1"]) < balances.ENERGY_THRESHOLD, r
+        assert abs(r["energy_balance_engine"]) < balances.ENERGY_THRESHOLD, r
+        assert r["balance_warnings"] == ""
+    bal = engine["steady"].balances
+    assert abs(bal["mass_balance_gas_path"]) < balances.MASS_THRESHOLD
+    assert max(abs(v) for k, v in bal.items() if k.startswith("energy")) < balances.ENERGY_THRESHOLD
+
+
+def _balances_with(res, change):
+    from engine_model.engine import balances
+
+    tr = dict(res.trace)
+    change(tr)
+    t, phi = tr["time"], tr["crank.phi"]
+    spans = [tuple(np.interp([4 * math.pi * (k - 1), 4 * math.pi * k], phi, t))
+             for k in range(1, len(res.cycles) + 1)]
+    return balances.cycle_balances(tr.__getitem__, t, res.extra["balance_spec"], spans)
+
+
+def test_balances_fail_when_a_term_is_missing(engine):
+    """The balances are checks that can fail: drop one traced term and they must show it."""
+    from engine_model.engine import balances
+
+    res = engine["base"]
+
+    def zero(name):
+        return lambda tr: tr.__setitem__(name, np.zeros_like(tr[name]))
+
+    rows = _balances_with(res, zero("cyl1.heat_loss_rate"))  # wall heat forgotten
+    assert all(abs(r["energy_balance_cyl1"]) > 10 * balances.ENERGY_THRESHOLD for r in rows)
+    assert all(abs(r["energy_balance_engine"]) > 10 * balances.ENERGY_THRESHOLD for r in rows)
+    rows = _balances_with(res, zero("balance.cyl1.H_exhaust"))  # exhaust enthalpy forgotten
+    assert all(abs(r["energy_balance_cyl1"]) > balances.ENERGY_THRESHOLD for r in rows)
+    rows = _balances_with(res, zero("turbine.mdot"))  # the turbine's outflow forgotten
+    assert all(abs(r["mass_balance_gas_path"]) > 10 * balances.MASS_THRESHOLD for r in rows)
+    rows = _balances_with(res, zero("brake.flange.tau"))  # the brake's work forgotten
+    assert all(abs(r["energy_balance_engine"]) > balances.ENERGY_THRESHOLD for r in rows)
+    # a wrong indicated work (pressure 5 % high: net work off by some 2 % of the fuel energy)
+    rows = _balances_with(res, lambda tr: tr.__setitem__("cyl1.p", 1.05 * tr["cyl1.p"]))
+    assert all(abs(r["energy_balance_cyl1"]) > balances.ENERGY_THRESHOLD for r in rows)
+    warn = balances.warnings_for(rows[0])
+    assert any("cyl1 energy balance" in w for w in warn)
+
+
+def test_failure_report_names_the_states_furthest_from_nominal():
+    from engine_model.engine.transient import furthest_from_nominal
+
+    class Info:
+        def __init__(self, nominal, acc=False):
+            self.nominal, self.accumulator, self.unit = nominal, acc, "Pa"
+
+    class Dae:
+        x_names = ["a.p", "b.p", "c.work", "crank.phi", "d.p"]
+        info = {"a.p": Info(1e5), "b.p": Info(1e5), "c.work": Info(1.0, True),
+                "crank.phi": Info(1.0), "d.p": Info(1e5)}
+
+    worst = furthest_from_nominal(Dae(), {"a.p": 2e5, "b.p": math.nan, "c.work": 1e9,
+                                          "crank.phi": 1e3, "d.p": 9e6}, n=3)
+    assert [w["name"] for w in worst] == ["b.p", "d.p", "a.p"]
+
+
+# ---------------------------------------------------------------- the command line
+def test_cli_integrator_failure_exits_1_with_a_marked_partial_result(tmp_path):
+    """--max-steps 20 lets IDAS take 20 steps per call: it gives up (IDA_TOO_MUCH_WORK) in
+    the first piece of cycle 1, reproducibly -- a real IDAS failure through a real option."""
+    out = tmp_path / "out"
+    r = cli("run", str(SCENARIO), "--out", str(out), *ONE_CYL, "--set", "run.cycles=2",
+            "--steady-cycles", "1", "--max-steps", "20")
+    assert r.returncode == 1, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr
+    assert "ended early: integrator failure in cycle 1 at crank angle" in r.stderr
+    assert "IDA_TOO_MUCH_WORK" in r.stderr and "states furthest from nominal" in r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and summary["outcome"] == "integrator failure"
+    assert summary["failure"]["cycle"] == 1 and len(summary["failure"]["states"]) == 3
+    assert (out / "run_info.json").exists() and (out / "cycles.csv").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out.")]  # no staging left
+
+
+def test_cli_rejects_bad_step_limits_clearly(tmp_path):
+    r = cli("run", str(SCENARIO), "--out", str(tmp_path / "o"), "--max-steps", "0")
+    assert r.returncode == 2 and "--max-steps" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("phase, marker, extra", [
+    # the initial steady state (default --steady-cycles: the single cylinder needs dozens)
+    ("steady", "steady 1180 rpm, cycle 1:", ["--set", "run.cycles=30"]),
+    # the transient: a rough start, then 30 cycles
+    ("transient", "cycle 1/30", ["--set", "run.cycles=30", "--steady-cycles", "1"]),
+])
+def test_ctrl_c_leaves_the_earlier_output_unchanged(tmp_path, phase, marker, extra):
+    """A real SIGINT to the CLI once the run has started (its log line seen), in either phase.
+
+    CasADi catches the KeyboardInterrupt inside IDAS's callback and IDAS then fails; the
+    simulator must turn that back into an interrupt, not an integrator failure.
+    """
+    out = tmp_path / "out"
+    out.mkdir()
+    earlier = {"summary.json": b'{"earlier": true}\n', "cycles.csv": b"cycle\n1\n",
+               "trace.h5": bytes(range(256)) * 10}
+    for name, data in earlier.items():
+        (out / name).write_bytes(data)
+    proc = subprocess.Popen([sys.executable, "-m", "engine_model", "run", str(SCENARIO), "--out",
+                             str(out), "--force", *ONE_CYL, *extra], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen, deadline = [], time.time() + 120
+    while time.time() < deadline:
+        line = proc.stderr.readline()
+        if not line:
+            break
+        seen.append(line)
+        if marker in line:
+            break
+    assert any(marker in s for s in seen), "".join(seen)[-2000:]
+    proc.send_signal(signal.SIGINT)
+    stdout, rest = proc.communicate(timeout=120)
+    err = "".join(seen) + rest
+    assert proc.returncode == 130, err[-2000:]
+    assert "Traceback" not in err
+    assert f"interrupted; {out} was left as it was (earlier results kept)" in err
+    assert "integrator failure" not in err + stdout
+    assert sorted(p.name for p in out.iterdir()) == sorted(earlier)
+    for name, data in earlier.items():
+        assert (out / name).read_bytes() == data
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # the staging dir is gone
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    """The same short scenario run twice through the CLI (2 cycles, rough start)."""
+    base = tmp_path_factory.mktemp("twice")
+    runs = []
+    for k in (1, 2):
+        out = base / f"run{k}"
+        r = cli("run", str(SCENARIO), "--out", str(out), *ONE_CYL, "--set", "run.cycles=2",
+                "--steady-cycles", "2")
+        assert r.returncode == 0, r.stderr[-2000:]
+        runs.append((out, r))
+    return runs
+
+
+def test_two_runs_give_byte_identical_summaries(two_runs):
+    (a, _), (b, _) = two_runs
+    assert (a / "summary.json").read_bytes() == (b / "summary.json").read_bytes()
+    assert (a / "cycles.csv").read_bytes() == (b / "cycles.csv").read_bytes()
+    text = (a / "summary.json").read_text()
+    assert "wall" not in text and not re.search(r"\d{4}-\d\d-\d\dT", text)
+    info = json.loads((a / "run_info.json").read_text())
+    assert info["wall_time_s"] > 0 and info["started_utc"].endswith("Z")
+
+
+def test_operation_outside_the_maps_is_warned_in_log_and_summary(two_runs):
+    """The single-cylinder engine at 10 % load runs its compressor far left of the map."""
+    out, r = two_runs[0]
+    summary = json.loads((out / "summary.json").read_text())
+    rows = list(csv.DictReader(open(out / "cycles.csv")))
+    flagged = [int(x["cycle"]) for x in rows if float(x["compressor_out_of_map"]) > 1e-3]
+    assert flagged == [1, 2]
+    warn = [w for w in summary["warnings"] if w.startswith("compressor outside its map")]
+    assert warn and "cycle(s) 1-2" in warn[0]
+    assert "warning: compressor outside its map in cycle(s) 1-2" in r.stderr
+    assert summary["cycles_outside_maps"] == 2
+    # the balances are columns of every cycle and within their thresholds
+    for x in rows:
+        assert abs(float(x["mass_balance_gas_path"])) < 1e-3
+        assert abs(float(x["energy_balance_cyl1"])) < 5e-3
+        assert abs(float(x["energy_balance_engine"])) < 5e-3

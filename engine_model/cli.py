@@ -160,6 +160,14 @@ def cmd_run(args):
         summary["steady_initial"] = {k: round(float(v), 6) for k, v in
                                      res.initial.performance.items()}
         summary["steady_initial_converged"] = bool(res.initial.converged)
+        # the configured shaft's torsional natural frequencies (none for the rigid one)
+        from .engine.crankshaft import natural_frequencies
+
+        summary["crankshaft"] = scenario.models.crankshaft
+        summary["torsional_natural_frequencies_Hz"] = [
+            round(f, 6) for f in natural_frequencies(scenario.parameters,
+                                                     scenario.models.crankshaft,
+                                                     n_cylinders=scenario.engine.cylinders_active)]
         if not res.initial.converged:
             summary["warnings"].insert(0, f"initial steady state not converged in "
                                           f"{res.initial.cycles} cycles")

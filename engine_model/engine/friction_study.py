@@ -78,7 +78,7 @@ def cylinder_cycle(trace, k, cylinder=1):
     return out
 
 
-def friction_per_cycle(result, n_cylinders=6):
+def friction_per_cycle(result, n_cylinders=6, n_cycles=None):
     """Per-cycle reduced fmep [Pa] per component, cylinder 1 and engine, and top-ring film.
 
     Returns a list of dicts (one per complete cycle): ``cyl1_fmep_<term>``,
@@ -86,14 +86,15 @@ def friction_per_cycle(result, n_cylinders=6):
     by the engine swept volume), ``cyl1_film_mean_m``, ``cyl1_film_min_m``,
     ``cyl1_f_top_max``, plus the Chen-Flynn fmep of the same cycle
     (``chen_flynn_fmep``, cycle mean of ``friction.fmep``, not acting on the crank
-    in a detailed run).
+    in a detailed run).  ``n_cycles``: the number of complete cycles (default: the
+    rows of ``result.cycles``).
     """
     tr = result.trace
     if "fric1.torque" not in tr:
         raise KeyError("the trace has no detailed friction (run with friction='detailed')")
     V_engine = result.extra["swept_volume"]
     V_cyl = V_engine / n_cylinders
-    n_full = len(result.cycles)
+    n_full = len(result.cycles) if n_cycles is None else n_cycles
     cyls = [int(c[3:]) for c in result.extra["cylinders"]]
     rows = []
     for k in range(1, n_full + 1):

@@ -97,8 +97,40 @@ def cycle_table(result):
         rows.append(row)
     # per-cycle maximum load, its crank angle and the loading rate of each bearing (Fig. 11)
     add_bearing_columns(result, rows)
+    add_friction_columns(result, rows)
     add_balance_columns(result, rows)
     return rows
+
+
+def add_friction_columns(result, rows):
+    """With the detailed friction: the acting friction torque, reduced fmep per component.
+
+    ``friction_torque_Nm`` and ``fmep_bar`` then describe the detailed model (the
+    friction on the crank, sum of the cylinders' Eq. 26 torques, and its reduced
+    fmep, corrected Eq. 32); the Chen-Flynn figures computed alongside (not acting)
+    move to ``chen_flynn_*``.  Per component: ``fmep_<component>_bar`` and
+    ``friction_share_<component>`` of the engine, and the cycle-mean top-ring film
+    of cylinder 1 ``top_ring_film_mean_um``.
+    """
+    tr = result.trace
+    if not rows or "fric1.torque" not in tr:
+        return
+    from .friction_study import friction_per_cycle
+
+    cyl = result.extra["cylinders"]
+    per = friction_per_cycle(result, n_cylinders=len(cyl), n_cycles=len(rows))
+    for row, f in zip(rows, per):
+        row["chen_flynn_friction_torque_Nm"] = row["friction_torque_Nm"]
+        row["chen_flynn_fmep_bar"] = row["fmep_bar"]
+        total = f["engine_fmep_total"]
+        row["fmep_bar"] = total / 1e5
+        row["friction_torque_Nm"] = total * result.extra["swept_volume"] / (4 * math.pi)
+        for key, val in f.items():
+            if key.startswith("engine_fmep_") and key != "engine_fmep_total":
+                comp = key[len("engine_fmep_"):]
+                row[f"fmep_{comp}_bar"] = val / 1e5
+                row[f"friction_share_{comp}"] = val / total if total else math.nan
+        row["top_ring_film_mean_um"] = f["cyl1_film_mean_m"] * 1e6
 
 
 def add_balance_columns(result, rows):

@@ -67,3 +67,15 @@ def test_cold_oil_droops_more(comparison):
     d = comparison[1]["detailed_60C_vs_90C"]
     assert d["max_droop_rpm"] > d["reference_max_droop_rpm"]
     assert d["final_droop_rpm"] > d["reference_final_droop_rpm"]
+
+
+def test_cycle_table_reports_the_acting_friction(comparison):
+    # with the detailed model, cycles.csv's friction columns are the detailed friction's: the
+    # reduced fmep (corrected Eq. 32) and the shares of the seven components summing to one
+    det90 = comparison[0][1]
+    components = ("ring_pack", "skirt", "big_end", "main", "valve_train", "injection",
+                  "shared_auxiliaries")
+    for r in det90.cycles:
+        assert r["fmep_bar"] == pytest.approx(r["engine_fmep_total"] / 1e5, rel=1e-12)
+        assert sum(r[f"friction_share_{c}"] for c in components) == pytest.approx(1.0, rel=1e-9)
+        assert r["chen_flynn_fmep_bar"] == pytest.approx(r["chen_flynn_fmep"] / 1e5, rel=2e-3)

@@ -47,6 +47,28 @@ class SteadyState:
     trace: object = None
     #: balance residuals of the last cycle (see :mod:`.balances`)
     balances: dict = field(default_factory=dict)
+    #: in-cycle speed offset [rad/s] of a free crank at the start of the cycle (cylinder 1's
+    #: firing TDC) from the cycle-mean speed, see :func:`start_speed_offset`
+    start_speed_offset: float = 0.0
+
+
+def start_speed_offset(t, tau, J):
+    """Speed at the cycle start minus the cycle-mean speed [rad/s] of a free crank.
+
+    The dynamometer holds the speed; a free crank of inertia J carrying the same
+    torques against a constant load (the mean brake torque) would swing by
+    d(w) = integral of (tau - mean tau) dt / J over the cycle.  Starting the free
+    crank at the mean speed at firing TDC, where its speed is near the bottom of
+    that swing, would put the whole first cycle several rpm above the steady
+    point (measured: +3.2 rpm cycle mean at 1180 rpm, 75 % load, which the
+    governor then answers with a rack dip).  Periodic swing assumed; J's
+    variation with the reciprocating parts is neglected (a second-order effect).
+    """
+    t = np.asarray(t, dtype=float)
+    d = np.asarray(tau, dtype=float)
+    d = d - np.trapezoid(d, t) / (t[-1] - t[0])
+    swing = np.concatenate([[0.0], np.cumsum(0.5 * (d[1:] + d[:-1]) * np.diff(t))]) / J
+    return -float(np.trapezoid(swing, t) / (t[-1] - t[0]))
 
 
 def _outputs(n_cyl):
@@ -219,6 +241,8 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
                         cycle, converged, history, _time.perf_counter() - started,
                         res if keep_trace else None)
     if res is not None:
+        state.start_speed_offset = start_speed_offset(res.t, res["crank.flange.tau"],
+                                                      params.value("crankshaft.total_inertia"))
         # the rotor inertia the last cycle ran with (reduced while the rotor is helped along)
         spec.turbo_J = J
         state.balances = balances.cycle_balances(res.__getitem__, res.t, spec,

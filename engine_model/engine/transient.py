@@ -208,7 +208,9 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
     tau0 = load_initial * (brake["C1"].value + brake["C2"].value * w0 ** brake["C3"].value)
     cyl_numbers = sorted(int(nm[3:]) for nm in model.children
                          if nm.startswith("cyl") and nm[3:].isdigit())
-    x.update(crankshaft_initial_state(params, crankshaft, cyl_numbers, tau0, w0))
+    # the free crank starts at its in-cycle speed at firing TDC, not at the cycle mean
+    w_start = w0 + getattr(steady, "start_speed_offset", 0.0)
+    x.update(crankshaft_initial_state(params, crankshaft, cyl_numbers, tau0, w_start))
     x["governor.s"] = 1.0 - rack0
     x["governor.s_dot"] = 0.0
     cyl_names = sorted({n.split(".")[0] for n in dae.x_names if n.startswith("cyl")},

@@ -107,22 +107,21 @@ def test_linear_load(tmp_path):
 @pytest.mark.slow
 def test_500_cycles_of_steady_running_do_not_drift(tmp_path):
     """No load change for 500 cycles: the mean speed of the last 50 cycles differs from that
-    of cycles 11-60 by less than 0.1 %, and from cycle 11 on no cycle is more than 0.1 % from
-    the initial speed.
+    of the first 50 by less than 0.1 %, and no cycle is more than 0.1 % from the initial speed.
 
-    Measured: drift 3e-7 (1179.9973 -> 1179.9977 rpm), but cycle 1 runs at 1183.2 rpm
-    (+0.27 %): the hand-over from the dynamometer-held steady state to the governed crank
-    is not seamless; from cycle 2 on the speed stays within 0.03 rpm.  Hence cycles 1-10
-    are left out of the second check (and the first is checked loosely).
+    Measured before the free crank started at its in-cycle speed at firing TDC
+    (steady.start_speed_offset): cycle 1 ran at 1183.2 rpm (+0.27 %), the governor answering
+    with a rack dip; from cycle 2 on within 0.03 rpm, drift 3e-7.
     """
     r, summary, rows = run_scenario("steady_500", tmp_path)
     assert_completed(r, summary, rows)
     assert len(rows) == 500
     speeds = [float(x["speed_rpm"]) for x in rows]
-    early, late = sum(speeds[10:60]) / 50, sum(speeds[-50:]) / 50
+    early, late = sum(speeds[:50]) / 50, sum(speeds[-50:]) / 50
+    print(f"first cycle {speeds[0]:.4f} rpm, mean of cycles 1-50 {early:.4f}, of 451-500 "
+          f"{late:.4f} rpm, largest deviation {max(abs(s - 1180.0) for s in speeds):.4f} rpm")
     assert abs(late - early) / early < 1e-3
-    assert max(abs(s - 1180.0) for s in speeds[10:]) / 1180.0 < 1e-3
-    assert abs(speeds[0] - 1180.0) / 1180.0 < 5e-3
+    assert max(abs(s - 1180.0) for s in speeds) / 1180.0 < 1e-3
 
 
 @pytest.mark.slow

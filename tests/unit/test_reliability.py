@@ -280,3 +280,18 @@ def test_operation_outside_the_maps_is_warned_in_log_and_summary(two_runs):
         assert abs(float(x["mass_balance_gas_path"])) < 1e-3
         assert abs(float(x["energy_balance_cyl1"])) < 5e-3
         assert abs(float(x["energy_balance_engine"])) < 5e-3
+
+
+def test_start_speed_offset_of_a_sinusoidal_torque():
+    # tau = T0 + A sin(W t) on a free crank of inertia J: w(t) - w(0) = A/(J W) (1 - cos W t),
+    # whose cycle mean is A/(J W); the crank must start that far below the mean speed
+    import numpy as np
+
+    from engine_model.engine.steady import start_speed_offset
+
+    T0, A, J, W = 1132.0, 2400.0, 15.6, 2 * np.pi * 59.0
+    t = np.linspace(0.0, 2 * np.pi / W, 4001)
+    off = start_speed_offset(t, T0 + A * np.sin(W * t), J)
+    assert off == pytest.approx(-A / (J * W), rel=1e-5)
+    # a cosine starts at the top of its swing: the mean of sin(W t)/(J W) is zero
+    assert start_speed_offset(t, T0 + A * np.cos(W * t), J) == pytest.approx(0.0, abs=1e-6 * A / (J * W))

@@ -23,6 +23,7 @@ import math
 
 from ..core.component import Model
 from ..core.signals import ExternalInput
+from ..crank import bearing_loads
 from ..crank import kinematics as kin
 from ..crank.bearing_components import add_bearing_loads
 from ..cylinder.cylinder import WALLS, Cylinder
@@ -54,8 +55,8 @@ CHARGE_PIPE_VOLUME = 0.005  # m^3, D: compressor outlet pipe and cooler inlet ta
 
 def firing_offsets(firing_order, n_strokes=4):
     """Crank angle [rad] of each cylinder's firing TDC, cylinder 1 at 0, by cylinder number."""
-    interval = n_strokes * math.pi / len(firing_order)
-    return {cyl: k * interval for k, cyl in enumerate(firing_order)}
+    order = list(firing_order)
+    return {cyl: bearing_loads.firing_offset(cyl, order, n_strokes * math.pi) for cyl in order}
 
 
 def full_load_torque(params, w):

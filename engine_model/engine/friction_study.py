@@ -137,7 +137,8 @@ def run_friction_case(params, *, friction="detailed", oil_temperature_C=90.0, cy
                         log=log, **kw)
     rows = [dict(r) for r in res.cycles]
     if friction == "detailed" and rows:
-        for r, f in zip(rows, friction_per_cycle(res)):
+        # computed once, by the cycle table (report.add_friction_columns)
+        for r, f in zip(rows, res.extra["friction_per_cycle"]):
             r.update({k: v for k, v in f.items() if k != "cycle"})
     label = label or f"{friction} {oil_temperature_C:g} C"
     case = FrictionCase(label, friction, T_oil, rows, res if keep_result else None,

@@ -119,6 +119,7 @@ def add_friction_columns(result, rows):
 
     cyl = result.extra["cylinders"]
     per = friction_per_cycle(result, n_cylinders=len(cyl), n_cycles=len(rows))
+    result.extra["friction_per_cycle"] = per  # the friction study's full per-cycle figures
     for row, f in zip(rows, per):
         row["chen_flynn_friction_torque_Nm"] = row["friction_torque_Nm"]
         row["chen_flynn_fmep_bar"] = row["fmep_bar"]

@@ -23,6 +23,7 @@ import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.integrate import cumulative_trapezoid
 
 from ..core.flatten import flatten
 from ..core.simulate import Simulator
@@ -67,7 +68,7 @@ def start_speed_offset(t, tau, J):
     t = np.asarray(t, dtype=float)
     d = np.asarray(tau, dtype=float)
     d = d - np.trapezoid(d, t) / (t[-1] - t[0])
-    swing = np.concatenate([[0.0], np.cumsum(0.5 * (d[1:] + d[:-1]) * np.diff(t))]) / J
+    swing = cumulative_trapezoid(d, t, initial=0.0) / J
     return -float(np.trapezoid(swing, t) / (t[-1] - t[0]))
 
 

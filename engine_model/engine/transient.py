@@ -200,21 +200,18 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
                          connecting_rod=connecting_rod)
     dae = flatten(model, free=free)
     x = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
-    x["crank.w"] = w0
-    x["crank.phi"] = 0.0
-    # an elastic shaft starts with the static twist of its segments under the initial load
-    # torque (a zero-twist start would ring at the shaft's natural frequency)
-    brake = model.children["brake"].parameters
-    tau0 = load_initial * (brake["C1"].value + brake["C2"].value * w0 ** brake["C3"].value)
-    cyl_numbers = sorted(int(nm[3:]) for nm in model.children
-                         if nm.startswith("cyl") and nm[3:].isdigit())
-    # the free crank starts at its in-cycle speed at firing TDC, not at the cycle mean
-    w_start = w0 + getattr(steady, "start_speed_offset", 0.0)
-    x.update(crankshaft_initial_state(params, crankshaft, cyl_numbers, tau0, w_start))
-    x["governor.s"] = 1.0 - rack0
-    x["governor.s_dot"] = 0.0
     cyl_names = sorted({n.split(".")[0] for n in dae.x_names if n.startswith("cyl")},
                        key=lambda s: int(s[3:]))
+    # crank.phi = 0 at the load change; an elastic shaft starts with the static twist of its
+    # segments under the initial load torque (a zero-twist start would ring at the shaft's
+    # natural frequency), and the free crank at its in-cycle speed at firing TDC, not at the
+    # cycle mean
+    brake = model.children["brake"].parameters
+    tau0 = load_initial * (brake["C1"].value + brake["C2"].value * w0 ** brake["C3"].value)
+    x.update(crankshaft_initial_state(params, crankshaft, [int(c[3:]) for c in cyl_names], tau0,
+                                      w0 + steady.start_speed_offset))
+    x["governor.s"] = 1.0 - rack0
+    x["governor.s_dot"] = 0.0
     outs = list(TRACE) + [f"{c}.{q}" for c in cyl_names for q in PER_CYLINDER]
     outs += [f"inj{c[3:]}.m_held" for c in cyl_names]
     outs += [f"fric{c[3:]}.{q}" for c in cyl_names for q in PER_CYLINDER_FRICTION

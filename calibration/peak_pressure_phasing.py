@@ -17,9 +17,9 @@ earliest peak that still respects what the data sheet says about this engine:
   100 %), a mechanical-design limit of heavy-duty engines of this period [D].
 
 Each evaluation runs the package's single-cylinder test bed
-(:func:`engine_model.cylinder.test_bed.single_cylinder`) for three cycles at
+(:func:`engine_model.engine.test_bed.single_cylinder`) for three cycles at
 three operating points and reads the last cycle with
-:func:`engine_model.cylinder.analysis.cycle_figures`.  The manifold states are
+:func:`engine_model.analysis.cylinder_figures.cycle_figures`.  The manifold states are
 the six-cylinder engine's own (rounded): the final cycles of the 10-75 % and
 10-100 % load steps and a point between.  With ``--duration proportional`` the
 injection duration scales with the fuel mass (25 deg CA at the full-load 190 mg,
@@ -49,11 +49,11 @@ if str(REPO) not in sys.path:
 import numpy as np  # noqa: E402
 import scipy.optimize as so  # noqa: E402
 
-from engine_model.config.parameter_set import load_parameter_set  # noqa: E402
+from engine_model.analysis.cylinder_figures import cycle_figures  # noqa: E402
 from engine_model.core.flatten import flatten  # noqa: E402
 from engine_model.core.simulate import simulate  # noqa: E402
-from engine_model.cylinder.analysis import cycle_figures  # noqa: E402
-from engine_model.cylinder.test_bed import cycle_period, single_cylinder  # noqa: E402
+from engine_model.engine.test_bed import cycle_period, single_cylinder  # noqa: E402
+from engine_model.parameters.parameter_set import load_parameter_set  # noqa: E402
 
 # speed [rpm], fuel [mg], boost [bar], charge air [K], exhaust [bar], exhaust [K]:
 # six-cylinder results (rounded) - 75 %: last cycle of the 10-75 % step; 100 %: last

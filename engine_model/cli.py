@@ -105,11 +105,11 @@ class StepFailed(RuntimeError):
 
 
 def cmd_run(args):
-    from .config.scenario import apply_sets, load_scenario
-    from .core.simulate import IntegrationError
-    from .engine import report
-    from .engine.steady import solve_steady
-    from .engine.transient import run_transient
+    from engine_model.config.scenario import apply_sets, load_scenario
+    from engine_model.core.simulate import IntegrationError
+    from engine_model.output import report
+    from engine_model.simulation.steady import solve_steady
+    from engine_model.simulation.transient import run_transient
 
     scenario = load_scenario(args.scenario)
     if args.set:
@@ -146,7 +146,7 @@ def cmd_run(args):
                                 connecting_rod=models.connecting_rod, steady=steady,
                                 max_num_steps=args.max_steps)
         except IntegrationError as err:
-            from .engine.transient import _idas_message
+            from engine_model.simulation.transient import _idas_message
 
             raise StepFailed(f"{step} of {args.scenario} could not be integrated "
                              f"(IDAS: {_idas_message(err)})") from err
@@ -161,7 +161,7 @@ def cmd_run(args):
                                      res.initial.performance.items()}
         summary["steady_initial_converged"] = bool(res.initial.converged)
         # the configured shaft's torsional natural frequencies (none for the rigid one)
-        from .engine.crankshaft import natural_frequencies
+        from engine_model.crank.crankshaft import natural_frequencies
 
         summary["crankshaft"] = scenario.models.crankshaft
         summary["torsional_natural_frequencies_Hz"] = [
@@ -228,7 +228,7 @@ def _run_info(args, started, started_utc, res):
 
 
 def _check_models(models):
-    from .engine.assembly import CONNECTING_ROD_MODELS, CRANKSHAFT_MODELS
+    from engine_model.engine.assembly import CONNECTING_ROD_MODELS, CRANKSHAFT_MODELS
 
     allowed = {"friction": ("mean_fmep", "detailed"), "crankshaft": CRANKSHAFT_MODELS,
                "connecting_rod": CONNECTING_ROD_MODELS, "fuel_system": ("map",)}
@@ -240,7 +240,7 @@ def _check_models(models):
 
 
 def _parameters(sets):
-    from .config.parameter_set import load_parameter_set
+    from engine_model.parameters.parameter_set import load_parameter_set
 
     params = load_parameter_set()
     if sets:
@@ -255,8 +255,8 @@ def _parameters(sets):
 
 
 def cmd_steady(args):
-    from .engine import report
-    from .engine.steady import solve_steady
+    from engine_model.output import report
+    from engine_model.simulation.steady import solve_steady
 
     params = _parameters(args.set)
     state = solve_steady(params, args.speed, args.load, log=_log(args.quiet))
@@ -275,7 +275,7 @@ def cmd_steady(args):
 
 
 def cmd_full_load(args):
-    from .engine.full_load import full_load_curve
+    from engine_model.simulation.full_load import full_load_curve
 
     speeds = [float(s) for s in args.speeds.split(",")]
     full_load_curve(speeds, args.out, log=_log(args.quiet))
@@ -287,7 +287,7 @@ def main(argv=None):
     args = _parser().parse_args(argv)
     try:
         if args.command == "demo":
-            from . import demo
+            from engine_model.studies import demo
 
             demo.run(args.out)
             print(f"results written to {args.out}/")

@@ -1,11 +1,11 @@
 """Configuration layer: units, engine parameter files, scenario files.
 
-* :mod:`~engine_model.config.units`: the units accepted in input files and their
+* :mod:`~engine_model.parameters.units`: the units accepted in input files and their
   conversion to SI (``to_si``, ``from_si``).
-* :mod:`~engine_model.config.errors`: :class:`ConfigError` (all problems of a file,
+* :mod:`~engine_model.parameters.errors`: :class:`ConfigError` (all problems of a file,
   one per line, each naming file, key, value and what is allowed) and
   :class:`ConfigWarning`.
-* :mod:`~engine_model.config.parameter_set`: the engine parameter file format
+* :mod:`~engine_model.parameters.parameter_set`: the engine parameter file format
   (TOML, one inline table per parameter with value, unit, bounds, meaning, grade,
   source), :func:`load_parameter_set` and :class:`ParameterSet`.
 * :mod:`~engine_model.config.scenario`: scenario files (run, load change, model
@@ -15,8 +15,9 @@
 The packaged default engine is ``engine_model/data/engine/default_engine.toml``
 (``load_parameter_set(None)``).
 """
-from .errors import ConfigError, ConfigWarning
-from .parameter_set import (
+from engine_model.config.scenario import Scenario, apply_sets, load_scenario
+from engine_model.parameters.errors import ConfigError, ConfigWarning
+from engine_model.parameters.parameter_set import (
     DEFAULT_ENGINE_FILE,
     REQUIRED_KEYS,
     FileParameter,
@@ -24,7 +25,6 @@ from .parameter_set import (
     load_parameter_set,
     loads_parameter_set,
 )
-from .scenario import Scenario, apply_sets, load_scenario
 
 __all__ = [
     "ConfigError",

@@ -81,9 +81,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from .errors import ConfigError, Problems, key_lines, show
-from .parameter_set import (
-    DEFAULT_ENGINE_FILE, SCHEMA, ParameterSet, _display_name, load_parameter_set,
+from engine_model.parameters.errors import ConfigError, Problems, key_lines, show
+from engine_model.parameters.parameter_set import (
+    DEFAULT_ENGINE_FILE,
+    SCHEMA,
+    ParameterSet,
+    _display_name,
+    load_parameter_set,
 )
 
 

@@ -27,8 +27,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .connectors import Connector
-from .parameters import Parameter
+from engine_model.core.connectors import Connector
+from engine_model.core.parameters import Parameter
 
 
 class ModelError(ValueError):

@@ -14,7 +14,7 @@ import fnmatch
 import casadi as ca
 import numpy as np
 
-from .component import ModelError
+from engine_model.core.component import ModelError
 
 
 def _vc(items):

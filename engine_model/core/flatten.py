@@ -33,8 +33,8 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
-from .component import Component, ModelError, System
-from .connectors import RealInput
+from engine_model.core.component import Component, ModelError, System
+from engine_model.core.connectors import RealInput
 
 
 @dataclass
@@ -282,7 +282,7 @@ class Flattener:
 
     # ------------------------------------------------------------------ run
     def flatten(self):
-        from .dae import FlatDAE
+        from engine_model.core.dae import FlatDAE
 
         self._port_ns = {}
         for comp in self.root.components():

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .dae import FlatDAE
-from .simulate import IntegrationError, build_integrator
+from engine_model.core.dae import FlatDAE
+from engine_model.core.simulate import IntegrationError, build_integrator
 
 
 @dataclass

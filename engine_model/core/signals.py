@@ -1,8 +1,8 @@
 """Signal sources."""
 from __future__ import annotations
 
-from .component import Component
-from .connectors import RealOutput
+from engine_model.core.component import Component
+from engine_model.core.connectors import RealOutput
 
 
 class Constant(Component):

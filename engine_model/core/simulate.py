@@ -14,9 +14,8 @@ import time as _time
 import casadi as ca
 import numpy as np
 
-from .dae import FlatDAE, _vc
-from .results import SimulationResult
-
+from engine_model.core.dae import FlatDAE, _vc
+from engine_model.core.results import SimulationResult
 
 #: Linear solver for IDAS's Newton systems.  Sparse LU with partial pivoting (CSparse),
 #: not CasADi's default sparse Householder QR: that QR breaks down when a column

@@ -46,7 +46,7 @@ from typing import NamedTuple
 
 import casadi as ca
 
-from . import kinematics as kin
+from engine_model.crank import kinematics as kin
 
 FIRING_ORDER = (1, 5, 3, 6, 2, 4)  # data sheet section 1 (D: usual inline six)
 

@@ -79,7 +79,7 @@ from typing import NamedTuple
 
 import casadi as ca
 
-from . import kinematics as kin
+from engine_model.crank import kinematics as kin
 
 G_STANDARD = 9.80665  # m/s^2
 

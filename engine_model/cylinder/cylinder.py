@@ -42,16 +42,22 @@ import math
 
 import casadi as ca
 
-from ..core.component import Component
-from ..core.connectors import Flange, GasPort, HeatPort, RealInput, RealOutput
-from ..core.smooth import positive_part
-from ..crank import connecting_rod as rod
-from ..crank import kinematics as kin
-from ..gas import composition, transport
-from ..gas.flow import upwind
-from . import combustion, heat_transfer, turbulence
-from .injector import FuelPort
-from .params import declare, lookup
+from engine_model.core.component import Component
+from engine_model.core.connectors import (
+    Flange,
+    GasPort,
+    HeatPort,
+    RealInput,
+    RealOutput,
+)
+from engine_model.core.smooth import positive_part
+from engine_model.crank import connecting_rod as rod
+from engine_model.crank import kinematics as kin
+from engine_model.cylinder import combustion, heat_transfer, turbulence
+from engine_model.cylinder.injector import FuelPort
+from engine_model.cylinder.params import declare, lookup
+from engine_model.gas import composition, transport
+from engine_model.gas.flow import upwind
 
 _COMBUSTION = ["combustion.K", "combustion.K_prime", "combustion.act0", "combustion.x",
                "combustion.m", "combustion.act_phi_exponent", "combustion.phi_ref",

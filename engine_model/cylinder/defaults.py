@@ -26,7 +26,12 @@ from __future__ import annotations
 
 import math
 
-from engine_model.core.parameters import Parameter, parameter_table, table_value, table_values
+from engine_model.core.parameters import (
+    Parameter,
+    parameter_table,
+    table_value,
+    table_values,
+)
 from engine_model.cylinder import combustion
 
 _PAPER = "paper, general process description"

@@ -6,7 +6,7 @@ the data sheet proposes, to be confirmed or calibrated.
 """
 from __future__ import annotations
 
-from ..core.parameters import Parameter
+from engine_model.core.parameters import Parameter
 
 _SHEET2 = "engine-data.md section 2"
 

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import math
 
-from ..core.component import Component
-from ..core.connectors import Connector, Flange, PortVariable, RealInput
-from . import combustion
-from .valves import valve_lift
-from .params import declare
+from engine_model.core.component import Component
+from engine_model.core.connectors import Connector, Flange, PortVariable, RealInput
+from engine_model.cylinder import combustion
+from engine_model.cylinder.params import declare
+from engine_model.cylinder.valves import valve_lift
 
 
 class FuelPort(Connector):

@@ -8,8 +8,8 @@ meaning and grade intact.
 """
 from __future__ import annotations
 
-from .defaults import CYLINDER_DEFAULTS
-from .geometry import GEOMETRY_DEFAULTS
+from engine_model.cylinder.defaults import CYLINDER_DEFAULTS
+from engine_model.cylinder.geometry import GEOMETRY_DEFAULTS
 
 DEFAULTS = {**CYLINDER_DEFAULTS, **GEOMETRY_DEFAULTS}
 

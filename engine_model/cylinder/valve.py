@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import math
 
-from ..core.component import Component
-from ..core.connectors import Flange, GasPort, RealOutput
-from ..core.smooth import positive_part
-from ..gas.flow import define_passthrough, restriction_flow
-from . import turbulence, valves
-from .params import declare
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, GasPort, RealOutput
+from engine_model.core.smooth import positive_part
+from engine_model.cylinder import turbulence, valves
+from engine_model.cylinder.params import declare
+from engine_model.gas.flow import define_passthrough, restriction_flow
 
 
 class Valve(Component):

@@ -1,10 +1,10 @@
 """Cylinder wall with thermal inertia: a conduction column behind a heat port."""
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import HeatPort
-from . import wall
-from .params import declare, lookup
+from engine_model.core.component import Component
+from engine_model.core.connectors import HeatPort
+from engine_model.cylinder import wall
+from engine_model.cylinder.params import declare, lookup
 
 
 class CylinderWall(Component):

@@ -21,28 +21,28 @@ from __future__ import annotations
 
 import math
 
-from ..core.component import Model
-from ..core.signals import ExternalInput
-from ..crank import bearing_loads
-from ..crank import kinematics as kin
-from ..crank.bearing_components import add_bearing_loads
-from ..cylinder.cylinder import WALLS, Cylinder
-from ..cylinder.injector import Injector
-from ..cylinder.test_bed import wall_areas
-from ..cylinder.valve import Valve
-from ..cylinder.wall_column import CylinderWall
-from ..exhaust.wastegate import Wastegate
-from ..gas.boundary import GasBoundary, PressureSensor
-from ..gas.medium import DieselGas
-from ..gas.volume import GasVolume
-from ..intake.aftercooler import Aftercooler
-from ..rotational import ConstantSpeed, Inertia, SpeedDependentLoad
-from ..turbo import maps
-from ..turbo.components import Compressor, Turbine
-from .crankshaft import build_crankshaft
-from .fuel_pump import FuelPumpMap
-from .governor import Governor
-from .mean_friction import MeanFmepFriction
+from engine_model.core.component import Model
+from engine_model.core.signals import ExternalInput
+from engine_model.crank import bearing_loads
+from engine_model.crank import kinematics as kin
+from engine_model.crank.bearing_components import add_bearing_loads
+from engine_model.crank.crankshaft import build_crankshaft
+from engine_model.cylinder.cylinder import WALLS, Cylinder
+from engine_model.cylinder.injector import Injector
+from engine_model.cylinder.valve import Valve
+from engine_model.cylinder.wall_column import CylinderWall
+from engine_model.engine.test_bed import wall_areas
+from engine_model.exhaust.wastegate import Wastegate
+from engine_model.friction.mean_friction import MeanFmepFriction
+from engine_model.fuel.fuel_pump import FuelPumpMap
+from engine_model.gas.boundary import GasBoundary, PressureSensor
+from engine_model.gas.medium import DieselGas
+from engine_model.gas.volume import GasVolume
+from engine_model.governor.governor import Governor
+from engine_model.intake.aftercooler import Aftercooler
+from engine_model.rotational import ConstantSpeed, Inertia, SpeedDependentLoad
+from engine_model.turbo import maps
+from engine_model.turbo.components import Compressor, Turbine
 
 RPM = 2.0 * math.pi / 60.0
 #: crankshaft models a scenario can choose (models.crankshaft)
@@ -202,7 +202,7 @@ def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack
     if friction == "detailed":
         # the Chen-Flynn figures stay in the results for comparison, without acting
         fric.set_parameter("active", 0.0)
-        from ..friction.detailed import CylinderFriction
+        from engine_model.friction.detailed import CylinderFriction
     for k, c in enumerate(cylinders):
         off = offsets[c]
         cyl = model.add(Cylinder(f"cyl{c}", gas, offset=off, params=P, p0=p_boost,

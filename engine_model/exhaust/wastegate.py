@@ -1,10 +1,10 @@
 """Boost-controlled wastegate: a turbine bypass that opens when the boost is high enough."""
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import GasPort, RealInput
-from ..core.smooth import logistic_step
-from ..gas.flow import define_passthrough, restriction_flow
+from engine_model.core.component import Component
+from engine_model.core.connectors import GasPort, RealInput
+from engine_model.core.smooth import logistic_step
+from engine_model.gas.flow import define_passthrough, restriction_flow
 
 
 class Wastegate(Component):

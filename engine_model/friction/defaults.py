@@ -11,7 +11,12 @@ from __future__ import annotations
 
 import math
 
-from engine_model.core.parameters import Parameter, parameter_table, table_value, table_values
+from engine_model.core.parameters import (
+    Parameter,
+    parameter_table,
+    table_value,
+    table_values,
+)
 
 _PAPER = "paper Appendix B"
 _SHEET = "engine-data.md section 3"

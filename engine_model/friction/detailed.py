@@ -65,7 +65,7 @@ Every constant is a declared parameter with unit, bounds, meaning, grade and
 source, under its dotted name with dots as underscores
 (``rings.stribeck.f0`` -> ``friction.rings_stribeck_f0``).  Values come from
 ``params`` (a mapping dotted name -> :class:`Parameter` or number; an engine
-:class:`~engine_model.config.parameter_set.ParameterSet` works, its friction
+:class:`~engine_model.parameters.parameter_set.ParameterSet` works, its friction
 keys being found under their ``friction.*`` file names) or the defaults:
 ``friction.defaults.FRICTION_DEFAULTS`` for the friction constants,
 ``cylinder.params.DEFAULTS`` for the geometry, masses, crankcase pressure,
@@ -89,16 +89,16 @@ import math
 
 import casadi as ca
 
-from ..core.component import Component, ModelError
-from ..core.connectors import Flange, RealInput
-from ..core.parameters import Parameter
-from ..core.smooth import smooth_sign
-from ..crank import bearing_loads as bl
-from ..crank import connecting_rod as rod
-from ..crank import kinematics as kin
-from ..cylinder.valves import valve_lift_derivatives
-from . import defaults as _fd
-from . import piston_skirt, total
+from engine_model.core.component import Component, ModelError
+from engine_model.core.connectors import Flange, RealInput
+from engine_model.core.parameters import Parameter
+from engine_model.core.smooth import smooth_sign
+from engine_model.crank import bearing_loads as bl
+from engine_model.crank import connecting_rod as rod
+from engine_model.crank import kinematics as kin
+from engine_model.cylinder.valves import valve_lift_derivatives
+from engine_model.friction import defaults as _fd
+from engine_model.friction import piston_skirt, total
 
 #: FRICTION_DEFAULTS entries declared on the component (module names).
 FRICTION_PARAMETERS = (
@@ -152,7 +152,7 @@ def local_name(dotted: str) -> str:
 
 def _file_names():
     # engine-file name of each friction constant (rings.* -> friction.rings.*)
-    from ..config.parameter_set import FRICTION_NAMES
+    from engine_model.parameters.parameter_set import FRICTION_NAMES
 
     return {mod: f for f, mod in FRICTION_NAMES.items()}
 
@@ -190,7 +190,7 @@ class CylinderFriction(Component):
             par = _lookup(params, dotted, _fd.FRICTION_DEFAULTS[dotted], file_names.get(dotted))
             self.parameter(local_name(dotted), par, "")
             self.p[dotted] = local_name(dotted)
-        from ..cylinder.params import DEFAULTS as _cyl
+        from engine_model.cylinder.params import DEFAULTS as _cyl
 
         for dotted in CYLINDER_PARAMETERS:
             par = _lookup(params, dotted, _cyl[dotted])

@@ -21,7 +21,14 @@ import math
 
 import numpy as np
 
-from engine_model.friction import auxiliaries, bearings, oil, piston_rings, piston_skirt, valve_train
+from engine_model.friction import (
+    auxiliaries,
+    bearings,
+    oil,
+    piston_rings,
+    piston_skirt,
+    valve_train,
+)
 from engine_model.friction import defaults as _defaults
 
 

@@ -1,8 +1,8 @@
 """Gas boundary: a reservoir of fixed pressure, temperature and composition."""
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import GasPort, RealInput, RealOutput
+from engine_model.core.component import Component
+from engine_model.core.connectors import GasPort, RealInput, RealOutput
 
 
 class GasBoundary(Component):
@@ -36,7 +36,7 @@ class GasBoundary(Component):
         self.gas = self.port(GasPort("gas", medium))
 
     def equations(self, s, eq):
-        from .flow import upwind
+        from engine_model.gas.flow import upwind
 
         p = s.p_in.value if self.use_inputs else s.p
         T = s.T_in.value if self.use_inputs else s.T

@@ -53,11 +53,28 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..core.smooth import logistic_step
-from . import thermo
-from .species_data import (FAR_STOICH, FUEL_C, FUEL_H, I_CO, I_CO2, I_H2O, I_N2, I_O2,
-                           M_AIR, M_FUEL, MOLAR_MASS, N_SPECIES, O2_PER_FUEL, P_REF, R_U,
-                           T_REF, X_N2_AIR, X_O2_AIR)
+from engine_model.core.smooth import logistic_step
+from engine_model.gas import thermo
+from engine_model.gas.species_data import (
+    FAR_STOICH,
+    FUEL_C,
+    FUEL_H,
+    I_CO,
+    I_CO2,
+    I_H2O,
+    I_N2,
+    I_O2,
+    M_AIR,
+    M_FUEL,
+    MOLAR_MASS,
+    N_SPECIES,
+    O2_PER_FUEL,
+    P_REF,
+    R_U,
+    T_REF,
+    X_N2_AIR,
+    X_O2_AIR,
+)
 
 #: Highest Phi the five species can represent (all C to CO, all H to H2O): 37/25.
 PHI_REALIZABLE = 2.0 * O2_PER_FUEL / (FUEL_C + FUEL_H / 2.0)

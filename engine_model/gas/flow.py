@@ -21,7 +21,13 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..core.smooth import reg_root, smooth_max, smooth_min, smooth_sign, smooth_step
+from engine_model.core.smooth import (
+    reg_root,
+    smooth_max,
+    smooth_min,
+    smooth_sign,
+    smooth_step,
+)
 
 
 def compressible_mass_flow(A_eff, p_a, p_b, T_a, T_b, R_a, R_b, gamma_a, gamma_b,

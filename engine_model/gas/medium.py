@@ -10,8 +10,8 @@ as an algebraic variable with the residual u(T, X) = u).
 """
 from __future__ import annotations
 
-from . import composition as _comp
-from . import thermo as _thermo
+from engine_model.gas import composition as _comp
+from engine_model.gas import thermo as _thermo
 
 T_REF = 298.15  # K, reference of sensible enthalpy and energy
 

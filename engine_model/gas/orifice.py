@@ -1,9 +1,9 @@
 """Orifice: a flow element that stores nothing."""
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import GasPort
-from .flow import define_passthrough, restriction_flow
+from engine_model.core.component import Component
+from engine_model.core.connectors import GasPort
+from engine_model.gas.flow import define_passthrough, restriction_flow
 
 
 class Orifice(Component):

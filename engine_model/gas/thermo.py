@@ -42,8 +42,16 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..core.smooth import logistic_step
-from .species_data import MOLAR_MASS, NASA7, N_SPECIES, R_U, SPECIES, T_MID, T_REF
+from engine_model.core.smooth import logistic_step
+from engine_model.gas.species_data import (
+    MOLAR_MASS,
+    N_SPECIES,
+    NASA7,
+    R_U,
+    SPECIES,
+    T_MID,
+    T_REF,
+)
 
 #: tanh width of the low/high polynomial blend, K (90 % of the switch within +-15 K).
 T_BLEND_WIDTH = 10.0

@@ -1,10 +1,9 @@
 """Gas volume: the only place gas is stored, and where three or more flows meet."""
 from __future__ import annotations
 
-
-from ..core.component import Component
-from ..core.connectors import GasPort, HeatPort
-from .flow import upwind
+from engine_model.core.component import Component
+from engine_model.core.connectors import GasPort, HeatPort
+from engine_model.gas.flow import upwind
 
 
 class GasVolume(Component):

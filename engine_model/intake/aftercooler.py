@@ -1,10 +1,10 @@
 """Aftercooler (charge-air cooler) as an effectiveness heat exchanger with a pressure drop."""
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import GasPort
-from ..core.smooth import reg_root
-from ..gas.flow import upwind
+from engine_model.core.component import Component
+from engine_model.core.connectors import GasPort
+from engine_model.core.smooth import reg_root
+from engine_model.gas.flow import upwind
 
 
 class Aftercooler(Component):

@@ -6,10 +6,10 @@ differentiates phi symbolically (index reduction).  This project flattens into
 a semi-explicit index-1 DAE without index reduction, so the speed travels with
 the angle and dampers see it directly.
 """
-from .fixed import Fixed
-from .inertia import Inertia
-from .load import SpeedDependentLoad, TorqueLaw
-from .sources import ConstantSpeed, TorqueSource
-from .spring_damper import SpringDamper
+from engine_model.rotational.fixed import Fixed
+from engine_model.rotational.inertia import Inertia
+from engine_model.rotational.load import SpeedDependentLoad, TorqueLaw
+from engine_model.rotational.sources import ConstantSpeed, TorqueSource
+from engine_model.rotational.spring_damper import SpringDamper
 
 __all__ = ["ConstantSpeed", "Fixed", "Inertia", "SpringDamper", "TorqueSource", "SpeedDependentLoad", "TorqueLaw"]

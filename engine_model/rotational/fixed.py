@@ -1,6 +1,6 @@
 """Fixed support: a flange held at a constant angle."""
-from ..core.component import Component
-from ..core.connectors import Flange
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange
 
 
 class Fixed(Component):

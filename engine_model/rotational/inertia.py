@@ -1,6 +1,6 @@
 """Rigid rotating inertia."""
-from ..core.component import Component
-from ..core.connectors import Flange
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange
 
 
 class Inertia(Component):

@@ -1,9 +1,9 @@
 """Loads: resisting torques that depend on speed, angle or time."""
 import casadi as ca
 
-from ..core.component import Component
-from ..core.connectors import Flange, RealInput
-from ..core.smooth import smooth_sign
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, RealInput
+from engine_model.core.smooth import smooth_sign
 
 
 class SpeedDependentLoad(Component):

@@ -1,6 +1,6 @@
 """Torque sources."""
-from ..core.component import Component
-from ..core.connectors import Flange, RealInput
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, RealInput
 
 
 class TorqueSource(Component):

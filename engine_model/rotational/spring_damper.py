@@ -1,6 +1,6 @@
 """Compliant shaft segment: linear torsional spring and damper in parallel."""
-from ..core.component import Component
-from ..core.connectors import Flange
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange
 
 
 class SpringDamper(Component):

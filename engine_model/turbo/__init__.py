@@ -6,7 +6,7 @@
   interpolants with flagged extrapolation, and the plain machine functions
   :func:`compressor` and :func:`turbine` (floats or CasADi SX/MX).
 """
-from .maps import (
+from engine_model.turbo.maps import (
     CompressorMap,
     CompressorResult,
     MapError,

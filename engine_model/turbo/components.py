@@ -12,9 +12,9 @@ the gas path and the rotor exchange energy consistently.
 """
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import Flange, GasPort
-from . import maps
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, GasPort
+from engine_model.turbo import maps
 
 
 class _MapMachine(Component):

@@ -100,8 +100,8 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
-from ..core.smooth import reg_root
-from .map_model import MAPS_DIR, P_REF, T_REF
+from engine_model.core.smooth import reg_root
+from engine_model.turbo.map_model import MAPS_DIR, P_REF, T_REF
 
 KAPPA = 0.4 / 1.4  # exponent of the head coordinate h = PR^KAPPA - 1 (air, gamma = 1.4)
 ETA_FLOOR = 0.05  # lower bound of efficiency outside the map

@@ -37,9 +37,9 @@ FIRING_ORDER = (1, 5, 3, 6, 2, 4)
 def runs():
     import time
 
-    from engine_model.config.parameter_set import load_parameter_set
-    from engine_model.engine.steady import solve_steady
-    from engine_model.engine.transient import run_transient
+    from engine_model.parameters.parameter_set import load_parameter_set
+    from engine_model.simulation.steady import solve_steady
+    from engine_model.simulation.transient import run_transient
 
     P = load_parameter_set()
     started = time.perf_counter()
@@ -265,7 +265,7 @@ def test_per_cycle_maximum_follows_the_peak_pressure(runs):
     print("\nper cycle [max kN, deg after firing TDC, where, loading rate kN/s]:")
     for e in summary:
         print(json.dumps(e))
-    from engine_model.crank.bearing_analysis import max_loading_rate
+    from engine_model.analysis.bearing_analysis import max_loading_rate
 
     rate, cycle, bearing = max_loading_rate(rows)
     print(f"maximum loading rate over cycles 1-{CYCLES}: {rate:.1f} kN/s ({bearing}, cycle {cycle};"

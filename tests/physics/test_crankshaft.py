@@ -13,11 +13,15 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from engine_model.config.parameter_set import load_parameter_set
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import simulate
+from engine_model.crank.crankshaft import (
+    initial_state,
+    natural_frequencies,
+    shaft_model,
+)
 from engine_model.engine.assembly import full_load_torque
-from engine_model.engine.crankshaft import initial_state, natural_frequencies, shaft_model
+from engine_model.parameters.parameter_set import load_parameter_set
 from engine_model.rotational import TorqueSource
 
 SPEED = 1180.0
@@ -140,7 +144,7 @@ def _last_cycle_twist(res):
 
 
 def _single(params, load, steady, stiffness_factor=1.0, cycles=6):
-    from engine_model.engine.transient import run_transient
+    from engine_model.simulation.transient import run_transient
 
     P = params
     if stiffness_factor != 1.0:
@@ -157,7 +161,7 @@ def _single(params, load, steady, stiffness_factor=1.0, cycles=6):
 
 @pytest.fixture(scope="module")
 def single_cylinder(params):
-    from engine_model.engine.steady import solve_steady
+    from engine_model.simulation.steady import solve_steady
 
     out = {}
     for load in (0.70, 0.25):
@@ -201,8 +205,8 @@ def test_single_cylinder_twist_fig8(single_cylinder):
 
 @pytest.fixture(scope="module")
 def load_increase(params):
-    from engine_model.engine.steady import solve_steady
-    from engine_model.engine.transient import run_transient
+    from engine_model.simulation.steady import solve_steady
+    from engine_model.simulation.transient import run_transient
 
     st = solve_steady(params, SPEED, 0.10)
     runs = {}

@@ -4,11 +4,11 @@ import math
 import numpy as np
 import pytest
 
+from engine_model.analysis.cylinder_figures import cycle_figures
 from engine_model.core.flatten import flatten
 from engine_model.core.periodic import solve_periodic
 from engine_model.core.simulate import simulate
-from engine_model.cylinder.analysis import cycle_figures
-from engine_model.cylinder.test_bed import RPM, cycle_period, single_cylinder
+from engine_model.engine.test_bed import RPM, cycle_period, single_cylinder
 from engine_model.gas.medium import DieselGas
 
 SPEED = 1180.0

@@ -19,18 +19,25 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from engine_model.analysis.friction_figures import (
+    format_figures,
+    friction_cycle_figures,
+    wrap_degrees,
+)
 from engine_model.core.component import Model
 from engine_model.core.flatten import flatten
 from engine_model.core.periodic import solve_periodic
 from engine_model.core.signals import ExternalInput
 from engine_model.core.simulate import simulate
-from engine_model.cylinder.test_bed import cycle_period, single_cylinder
+from engine_model.engine.test_bed import cycle_period, single_cylinder
 from engine_model.friction import chen_flynn
 from engine_model.friction import defaults as fdefaults
-from engine_model.friction.cycle_figures import (format_figures, friction_cycle_figures,
-                                                 wrap_degrees)
-from engine_model.friction.detailed import (FRICTION_PARAMETERS, NOT_DECLARED,
-                                            CylinderFriction, local_name)
+from engine_model.friction.detailed import (
+    FRICTION_PARAMETERS,
+    NOT_DECLARED,
+    CylinderFriction,
+    local_name,
+)
 from engine_model.rotational import ConstantSpeed
 
 RPM = 2 * math.pi / 60
@@ -391,7 +398,7 @@ def test_parameters_come_from_a_mapping_or_the_engine_file():
     fr = CylinderFriction("f", params={"rings.stribeck.f0": 0.2, "masses.piston": 4.0})
     assert fr.parameters["rings_stribeck_f0"].value == 0.2
     assert fr.parameters["masses_piston"].value == 4.0
-    from engine_model.config.parameter_set import load_parameter_set
+    from engine_model.parameters.parameter_set import load_parameter_set
 
     ps = load_parameter_set()
     fr = CylinderFriction("f", params=ps, T_oil=None)

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from engine_model.config.parameter_set import load_parameter_set
 from engine_model.engine.assembly import RPM
-from engine_model.engine.steady import solve_steady
-from engine_model.engine.transient import run_transient
+from engine_model.parameters.parameter_set import load_parameter_set
+from engine_model.simulation.steady import solve_steady
+from engine_model.simulation.transient import run_transient
 
 SPEED = 1180.0
 
@@ -64,7 +64,7 @@ def test_short_load_step_transient(params, steady_10):
 @pytest.mark.slow
 def test_derivative_of_transient_final_speed_wrt_total_inertia(params, steady_10):
     """About 3 minutes on 2 cores: two cycles of 250 states with forward sensitivities."""
-    from engine_model.engine.sensitivity import transient_final_speed
+    from engine_model.simulation.sensitivity import transient_final_speed
 
     f = transient_final_speed(params, steady_10, "crank.J", speed_rpm=SPEED, load_initial=0.10,
                               load_final=0.75, cycles=2)
@@ -81,7 +81,7 @@ def test_derivative_of_transient_final_speed_wrt_total_inertia(params, steady_10
 def test_derivative_of_steady_brake_torque_wrt_chen_flynn_alpha(params):
     """About 2 minutes on 2 cores.  Through CasADi at the converged steady state, against central differences of the
     steady-state solver itself (re-solved at alpha +- h)."""
-    from engine_model.engine.sensitivity import steady_brake_torque
+    from engine_model.simulation.sensitivity import steady_brake_torque
 
     fuel = 1.2e-4
     st = solve_steady(params, SPEED, fuel=fuel)

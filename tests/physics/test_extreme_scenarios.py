@@ -127,10 +127,10 @@ def test_500_cycles_of_steady_running_do_not_drift(tmp_path):
 @pytest.mark.slow
 def test_six_cylinder_balances_in_steady_state_and_short_transient():
     """solve_steady (its last, real-inertia cycle) and 3 cycles of the 10 -> 75 % step."""
+    from engine_model.analysis import balances
     from engine_model.config.scenario import load_scenario
-    from engine_model.engine import balances
-    from engine_model.engine.steady import solve_steady
-    from engine_model.engine.transient import run_transient
+    from engine_model.simulation.steady import solve_steady
+    from engine_model.simulation.transient import run_transient
 
     sc = load_scenario(ROOT / "scenarios" / "load_increase_10_75.toml")
     steady = solve_steady(sc.parameters, 1180.0, 0.75, keep_trace=True)

@@ -20,14 +20,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from engine_model.analysis import bearing_analysis as ba
 from engine_model.core.component import Component, Model
 from engine_model.core.connectors import Flange, RealOutput
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import simulate
-from engine_model.crank import bearing_analysis as ba
 from engine_model.crank import bearing_loads as bl
 from engine_model.crank import connecting_rod as cr
-from engine_model.engine.crank_inertia import CrankInertia
+from engine_model.crank.crank_inertia import CrankInertia
 
 # data sheet, section 2
 BORE, R, L = 0.140, 0.090, 0.340

@@ -9,8 +9,15 @@ from scipy.optimize import brentq
 from engine_model.gas import composition as comp
 from engine_model.gas import thermo
 from engine_model.gas.medium import DieselGas
-from engine_model.gas.species_data import (ATOMIC_WEIGHT, ELEMENTS, F_STOICH, MOLAR_MASS,
-                                           NASA7, SPECIES, R_U)
+from engine_model.gas.species_data import (
+    ATOMIC_WEIGHT,
+    ELEMENTS,
+    F_STOICH,
+    MOLAR_MASS,
+    NASA7,
+    R_U,
+    SPECIES,
+)
 
 M = np.array(MOLAR_MASS)
 ATOMS = np.array([[ELEMENTS[s].get(el, 0) for s in SPECIES] for el in "CHON"])

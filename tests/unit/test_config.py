@@ -15,16 +15,28 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from engine_model.config import units
-from engine_model.config.errors import ConfigError, ConfigWarning, did_you_mean, key_lines
-from engine_model.config.parameter_set import (
-    DEFAULT_ENGINE_FILE, FRICTION_NAMES, REQUIRED_KEYS, SCHEMA, FileParameter,
-    ParameterSet, _toml_value, load_parameter_set, loads_parameter_set,
-)
 from engine_model.config.scenario import apply_sets, load_scenario
 from engine_model.core.parameters import GRADES, Parameter
 from engine_model.cylinder.defaults import CYLINDER_DEFAULTS
 from engine_model.friction.defaults import FRICTION_DEFAULTS
+from engine_model.parameters import units
+from engine_model.parameters.errors import (
+    ConfigError,
+    ConfigWarning,
+    did_you_mean,
+    key_lines,
+)
+from engine_model.parameters.parameter_set import (
+    DEFAULT_ENGINE_FILE,
+    FRICTION_NAMES,
+    REQUIRED_KEYS,
+    SCHEMA,
+    FileParameter,
+    ParameterSet,
+    _toml_value,
+    load_parameter_set,
+    loads_parameter_set,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = REPO / "scenarios"
@@ -897,7 +909,7 @@ def test_scenario_docstring_example_loads(tmp_path):
 def test_parameter_set_docstring_example_parses():
     import textwrap
 
-    from engine_model.config import parameter_set
+    from engine_model.parameters import parameter_set
 
     block = parameter_set.__doc__.split("is an inline table::\n")[1].split("\nThe dotted name")[0]
     data = tomllib.loads(textwrap.dedent(block))

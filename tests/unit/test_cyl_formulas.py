@@ -15,8 +15,14 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 from scipy.optimize import brentq
 
-from engine_model.cylinder import (combustion, defaults, heat_transfer, turbulence, valves,
-                                   wall)
+from engine_model.cylinder import (
+    combustion,
+    defaults,
+    heat_transfer,
+    turbulence,
+    valves,
+    wall,
+)
 
 DEG = math.pi / 180.0
 CYCLE = 4.0 * math.pi

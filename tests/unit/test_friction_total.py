@@ -5,8 +5,17 @@ import numpy as np
 import pytest
 
 from engine_model.core.parameters import Parameter
-from engine_model.friction import (auxiliaries, bearings, chen_flynn, defaults, oil, piston_rings,
-                                   piston_skirt, total, valve_train)
+from engine_model.friction import (
+    auxiliaries,
+    bearings,
+    chen_flynn,
+    defaults,
+    oil,
+    piston_rings,
+    piston_skirt,
+    total,
+    valve_train,
+)
 
 V_D = math.pi / 4 * 0.14**2 * 0.18
 

@@ -34,8 +34,8 @@ def cli(*args, **kw):
 def engine():
     """Scenario, a rough steady start of the single-cylinder engine, and a 3-cycle transient."""
     from engine_model.config.scenario import apply_sets, load_scenario
-    from engine_model.engine.steady import solve_steady
-    from engine_model.engine.transient import run_transient
+    from engine_model.simulation.steady import solve_steady
+    from engine_model.simulation.transient import run_transient
 
     sc = apply_sets(load_scenario(SCENARIO), ["engine.cylinders_active=1"])
     steady = solve_steady(sc.parameters, 1180.0, 0.1, n_cylinders=1, max_cycles=2)
@@ -52,7 +52,7 @@ def _write_and_read(res, tmp_path):
     """Write a result as the CLI does and read every file back."""
     import h5py
 
-    from engine_model.engine import report
+    from engine_model.output import report
 
     summary = report.summarise(res.cycles, 1180.0, float(res.trace["time"][-1]), res.complete,
                                res.reason, res.extra.get("failure"))
@@ -98,7 +98,7 @@ def test_a_chunk_that_fails_whole_is_retried_in_pieces_and_the_run_goes_on(engin
     IDAS does on a convergence failure); the retry in pieces must get through, the run must
     complete, and its cycles and trace must match the uninterrupted run's."""
     from engine_model.core.simulate import IntegrationError
-    from engine_model.engine import transient as tr
+    from engine_model.simulation import transient as tr
 
     real_run, calls = tr.Simulator.run, {"whole": 0, "pieces": 0}
 
@@ -145,7 +145,7 @@ def test_stall_and_over_speed_end_cleanly_with_readable_results(engine, tmp_path
 
 
 def test_balances_close_in_the_transient_and_the_steady_state(engine):
-    from engine_model.engine import balances
+    from engine_model.analysis import balances
 
     rows = engine["base"].cycles
     assert len(rows) == 3
@@ -160,7 +160,7 @@ def test_balances_close_in_the_transient_and_the_steady_state(engine):
 
 
 def _balances_with(res, change):
-    from engine_model.engine import balances
+    from engine_model.analysis import balances
 
     tr = dict(res.trace)
     change(tr)
@@ -172,7 +172,7 @@ def _balances_with(res, change):
 
 def test_balances_fail_when_a_term_is_missing(engine):
     """The balances are checks that can fail: drop one traced term and they must show it."""
-    from engine_model.engine import balances
+    from engine_model.analysis import balances
 
     res = engine["base"]
 
@@ -196,7 +196,7 @@ def test_balances_fail_when_a_term_is_missing(engine):
 
 
 def test_failure_report_names_the_states_furthest_from_nominal():
-    from engine_model.engine.transient import furthest_from_nominal
+    from engine_model.simulation.transient import furthest_from_nominal
 
     class Info:
         def __init__(self, nominal, acc=False):
@@ -325,7 +325,7 @@ def test_start_speed_offset_of_a_sinusoidal_torque():
     # whose cycle mean is A/(J W); the crank must start that far below the mean speed
     import numpy as np
 
-    from engine_model.engine.steady import start_speed_offset
+    from engine_model.simulation.steady import start_speed_offset
 
     T0, A, J, W = 1132.0, 2400.0, 15.6, 2 * np.pi * 59.0
     t = np.linspace(0.0, 2 * np.pi / W, 4001)

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import math
 
-from ..core.component import Component
-from ..core.connectors import Flange, RealOutput
-from ..core.smooth import smooth_max, smooth_min
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, RealOutput
+from engine_model.core.smooth import smooth_max, smooth_min
 
 
 class Governor(Component):

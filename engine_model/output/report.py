@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..crank.bearing_analysis import add_bearing_columns, bearing_summary
-from .crankshaft import twist_columns
+from engine_model.analysis.bearing_analysis import add_bearing_columns, bearing_summary
+from engine_model.crank.crankshaft import twist_columns
 
 RPM = 2.0 * math.pi / 60.0
 LHV = 42.5e6
@@ -115,7 +115,7 @@ def add_friction_columns(result, rows):
     tr = result.trace
     if not rows or "fric1.torque" not in tr:
         return
-    from .friction_study import friction_per_cycle
+    from engine_model.studies.friction_study import friction_per_cycle
 
     cyl = result.extra["cylinders"]
     per = friction_per_cycle(result, n_cylinders=len(cyl), n_cycles=len(rows))
@@ -136,7 +136,7 @@ def add_friction_columns(result, rows):
 
 def add_balance_columns(result, rows):
     """Mass and energy balance residuals of each cycle (columns; see :mod:`.balances`)."""
-    from . import balances
+    from engine_model.analysis import balances
 
     spec = result.extra.get("balance_spec")
     if spec is None or not rows:
@@ -177,7 +177,7 @@ def _cycle_list(ks):
 
 def run_warnings(rows):
     """Warnings of a run, one line per kind: operation outside the maps, balances."""
-    from . import balances
+    from engine_model.analysis import balances
 
     out = []
     for key, what in (("compressor_out_of_map", "compressor outside its map"),

@@ -23,13 +23,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.flatten import flatten
-from ..core.simulate import IntegrationError, Simulator
-from ..crank import kinematics as kin
-from .assembly import RPM, build_engine, cylinder_names
-from .crankshaft import initial_state as crankshaft_initial_state
-from .fuel_pump import rack_for_fuel
-from .steady import solve_steady
+from engine_model.core.flatten import flatten
+from engine_model.core.simulate import IntegrationError, Simulator
+from engine_model.crank import kinematics as kin
+from engine_model.crank.crankshaft import initial_state as crankshaft_initial_state
+from engine_model.engine.assembly import RPM, build_engine, cylinder_names
+from engine_model.fuel.fuel_pump import rack_for_fuel
+from engine_model.simulation.steady import solve_steady
 
 TRACE = ["crank.phi", "crank.w", "governor.rack", "inlet_manifold.p", "inlet_manifold.T",
          "exhaust_manifold.p", "exhaust_manifold.T", "turbo.w", "compressor.mdot",
@@ -230,7 +230,7 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
                 outs.append(n)
                 seen.add(n)
     # what the per-cycle mass and energy balances need traced (see balances.py)
-    from . import balances
+    from engine_model.analysis import balances
 
     spec = balances.prepare(dae, params, cyl_names)
     for n in spec.names:
@@ -295,7 +295,7 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
             break
     trace = {n: np.concatenate(chunks[n]) for n in chunks if chunks[n]}
     units = {n: dae.unit(n) for n in outs}
-    from .report import cycle_table
+    from engine_model.output.report import cycle_table
 
     result = TransientResult(trace, units, [], {}, complete, reason, steady,
                            {"dae": dae, "swept_volume": swept, "cylinders": cyl_names,

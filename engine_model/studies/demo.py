@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .core.component import Model
-from .core.flatten import flatten
-from .core.simulate import simulate
-from .gas.medium import PerfectGas
-from .gas.orifice import Orifice
-from .gas.volume import GasVolume
-from .rotational import Fixed, Inertia, SpringDamper
+from engine_model.core.component import Model
+from engine_model.core.flatten import flatten
+from engine_model.core.simulate import simulate
+from engine_model.gas.medium import PerfectGas
+from engine_model.gas.orifice import Orifice
+from engine_model.gas.volume import GasVolume
+from engine_model.rotational import Fixed, Inertia, SpringDamper
 
 # A crank-train-like chain: six throws, a flywheel and a brake rotor (kg m^2, N m/rad);
 # round numbers of the order of engine-data.md section 6, for demonstration only.

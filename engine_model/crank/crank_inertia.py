@@ -1,8 +1,8 @@
 """Rigid crankshaft with the reciprocating masses of the cylinders (paper Eq. 27a, footnote 3)."""
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import Flange, RealInput, RealOutput
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, RealInput, RealOutput
 
 
 class CrankInertia(Component):

@@ -4,14 +4,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .assembly import RPM
-from .fuel_pump import speed_factor
-from .steady import solve_steady
+from engine_model.engine.assembly import RPM
+from engine_model.fuel.fuel_pump import speed_factor
+from engine_model.simulation.steady import solve_steady
 
 
 def full_load_curve(speeds_rpm, out=None, params=None, log=None):
     """Steady points at full rack (the fuel pump's full-load delivery at each speed)."""
-    from ..config.parameter_set import load_parameter_set
+    from engine_model.parameters.parameter_set import load_parameter_set
 
     params = params or load_parameter_set()
     v = params.value

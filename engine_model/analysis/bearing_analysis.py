@@ -1,6 +1,6 @@
 """Bearing loads after a run: per-cycle maxima, loading rate, polar diagrams, Fig. 6 data.
 
-Works on the per-degree trace of a transient (:class:`~engine_model.engine.
+Works on the per-degree trace of a transient (:class:`~engine_model.simulation.
 transient.TransientResult`), whose names come from
 :mod:`engine_model.crank.bearing_components`: ``bearings<c>.<bearing>_{x,y,total}``
 for the small end, big end and crank pin of cylinder c, and
@@ -39,8 +39,8 @@ import math
 
 import numpy as np
 
-from . import bearing_loads as bl
-from . import connecting_rod as rod
+from engine_model.crank import bearing_loads as bl
+from engine_model.crank import connecting_rod as rod
 
 PER_CYLINDER = ("small_end", "big_end", "crank_pin")
 PER_JOURNAL = ("crank_journal", "main_bearing")

@@ -23,7 +23,7 @@ The dotted name of a leaf is its table path plus its key (``geometry.bore``,
     counts and the firing order must be whole numbers.  Booleans, strings, NaN and
     inf are refused.
 ``unit``
-    one of the units of :mod:`engine_model.config.units` measuring the quantity the
+    one of the units of :mod:`engine_model.parameters.units` measuring the quantity the
     parameter needs (``mm`` or ``m`` for a length, ``bar`` or ``kPa`` for a pressure,
     ``degC`` or ``K`` for a temperature, ``deg`` for crank angles...).  The value is
     converted to SI once, on reading.  ``file`` marks a file name (below).
@@ -53,7 +53,7 @@ value, with a warning when the file's copy differs by more than 1e-4 (an input
 was edited and the copy not).
 
 Checks on loading (all problems of a file are reported together, see
-:mod:`engine_model.config.errors`): leaf fields missing, unknown or of the wrong
+:mod:`engine_model.parameters.errors`): leaf fields missing, unknown or of the wrong
 type; values not numbers, NaN, inf or outside their bounds; unknown grade; unknown
 unit or unit of the wrong dimension; and the engine-level consistency checks of
 :func:`_consistency` (rod longer than the crank radius, compression ratio above 1,
@@ -86,10 +86,15 @@ from engine_model.core.parameters import GRADES, Parameter, ParameterError
 from engine_model.cylinder.combustion import sauter_mean_diameter
 from engine_model.cylinder.defaults import CYLINDER_DEFAULTS
 from engine_model.friction.defaults import FRICTION_DEFAULTS
+from engine_model.parameters import units
+from engine_model.parameters.errors import (
+    ConfigError,
+    Problems,
+    did_you_mean,
+    key_lines,
+    show,
+)
 from engine_model.turbo.maps import MapError, read_compressor_map, read_turbine_map
-
-from . import units
-from .errors import ConfigError, Problems, did_you_mean, key_lines, show
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 DEFAULT_ENGINE_FILE = DATA_DIR / "engine" / "default_engine.toml"

@@ -25,11 +25,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
-from ..core.flatten import flatten
-from ..core.simulate import Simulator
-from ..cylinder import wall as wall_model
-from ..cylinder.cylinder import WALLS
-from .assembly import RPM, build_engine, cylinder_names, full_load_torque
+from engine_model.core.flatten import flatten
+from engine_model.core.simulate import Simulator
+from engine_model.cylinder import wall as wall_model
+from engine_model.cylinder.cylinder import WALLS
+from engine_model.engine.assembly import (
+    RPM,
+    build_engine,
+    cylinder_names,
+    full_load_torque,
+)
 
 LHV = 42.5e6
 
@@ -126,7 +131,7 @@ def performance(res, n_cyl, speed_rpm, swept_total):
 
 def _wall_profiles(res, params, n_cyl, x):
     """Set each wall's nodes to the steady conduction profile for its mean heat flux."""
-    from ..cylinder.test_bed import wall_areas
+    from engine_model.engine.test_bed import wall_areas
 
     areas = wall_areas(params)
     t = np.asarray(res.t)
@@ -162,7 +167,7 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
     if torque is None and fuel is None:
         raise ValueError("give load_fraction, torque or fuel")
     fuel_fixed = fuel is not None
-    from ..crank import kinematics as kin
+    from engine_model.crank import kinematics as kin
 
     swept = n_cylinders * kin.swept_volume(v("geometry.bore"), v("geometry.crank_radius"))
     # first guess of the fuel from an indicated efficiency of 0.45 and fmep 1.3 bar
@@ -175,7 +180,7 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
                          friction=friction, connecting_rod=connecting_rod)
     dae = flatten(model, free=["turbo.J"])
     J_real = float(dae.info["turbo.J"].start)
-    from . import balances
+    from engine_model.analysis import balances
 
     spec = balances.prepare(dae, params, cylinder_names(dae), turbo_J=J_real)
     period = 4 * math.pi / (speed_rpm * RPM)

@@ -236,7 +236,7 @@ def lookup(unit: str) -> Unit:
         pass
     close = difflib.get_close_matches(key, list(UNITS) + list(ALIASES), n=4, cutoff=0.5)
     hint = f"closest known: {', '.join(repr(c) for c in close)}" if close else (
-        "see engine_model.config.units.UNITS for the accepted units")
+        "see engine_model.parameters.units.UNITS for the accepted units")
     raise UnitError(f"unknown unit {unit!r} ({hint})")
 
 

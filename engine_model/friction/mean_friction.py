@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import math
 
-from ..core.component import Component
-from ..core.connectors import Flange, RealInput
-from ..core.smooth import positive_part, smooth_sign
-from ..cylinder.valves import valve_lift
-from ..friction import chen_flynn
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, RealInput
+from engine_model.core.smooth import positive_part, smooth_sign
+from engine_model.cylinder.valves import valve_lift
+from engine_model.friction import chen_flynn
 
 
 class MeanFmepFriction(Component):

@@ -10,16 +10,16 @@ from __future__ import annotations
 
 import math
 
-from ..core.component import Model
-from ..core.signals import Constant
-from ..crank import kinematics as kin
-from ..gas.boundary import GasBoundary
-from ..gas.medium import DieselGas
-from ..rotational import ConstantSpeed
-from .cylinder import WALLS, Cylinder
-from .injector import Injector
-from .params import lookup
-from .valve import Valve
+from engine_model.core.component import Model
+from engine_model.core.signals import Constant
+from engine_model.crank import kinematics as kin
+from engine_model.cylinder.cylinder import WALLS, Cylinder
+from engine_model.cylinder.injector import Injector
+from engine_model.cylinder.params import lookup
+from engine_model.cylinder.valve import Valve
+from engine_model.gas.boundary import GasBoundary
+from engine_model.gas.medium import DieselGas
+from engine_model.rotational import ConstantSpeed
 
 RPM = 2.0 * math.pi / 60.0
 
@@ -69,7 +69,7 @@ def single_cylinder(speed_rpm=1180.0, fuel_mass=1.4e-4, *, p_intake=2.0e5, T_int
             src = model.add(Constant(f"no_{jet.name}", 0.0, "W"))
             model.connect(src.out, jet)
     if heat_transfer:
-        from .wall_column import CylinderWall, FixedTemperature
+        from engine_model.cylinder.wall_column import CylinderWall, FixedTemperature
 
         areas = wall_areas(params)
         for part in WALLS:

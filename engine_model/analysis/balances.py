@@ -47,8 +47,8 @@ import re
 
 import numpy as np
 
-from ..crank import kinematics as kin
-from ..gas.flow import upwind
+from engine_model.crank import kinematics as kin
+from engine_model.gas.flow import upwind
 
 #: warning thresholds per cycle (issue 7): |mass residual| and |energy residual|
 MASS_THRESHOLD = 1e-3

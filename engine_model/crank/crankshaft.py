@@ -35,10 +35,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.component import Model
-from ..core.signals import Constant
-from ..rotational import Inertia, SpringDamper
-from .crank_inertia import CrankInertia
+from engine_model.core.component import Model
+from engine_model.core.signals import Constant
+from engine_model.crank.crank_inertia import CrankInertia
+from engine_model.rotational import Inertia, SpringDamper
 
 MODELS = ("rigid", "two_mass", "chain")
 
@@ -190,7 +190,7 @@ def natural_frequencies(params, crankshaft, *, n_cylinders=6, damping=False, rec
     ``damping=False`` (default): undamped frequencies Im(lambda)/2pi of
     M phi'' + K phi = 0; ``damping=True``: the damped ones of the real shaft.
     """
-    from ..core.flatten import flatten
+    from engine_model.core.flatten import flatten
 
     model, _ = shaft_model(params, crankshaft, n_cylinders=n_cylinders, damping=damping,
                            recip_inertia=recip_inertia)

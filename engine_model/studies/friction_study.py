@@ -22,8 +22,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..friction.cycle_figures import COMPONENTS, GROUPS, TOTAL, friction_cycle_figures
-from .transient import run_transient
+from engine_model.analysis.friction_figures import (
+    COMPONENTS,
+    GROUPS,
+    TOTAL,
+    friction_cycle_figures,
+)
+from engine_model.simulation.transient import run_transient
 
 SPEED_RPM = 1180.0
 LOAD_INITIAL = 0.10

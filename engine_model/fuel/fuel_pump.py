@@ -1,8 +1,8 @@
 """Fuel pump (map form): rack position to fuel per cycle and per cylinder."""
 from __future__ import annotations
 
-from ..core.component import Component
-from ..core.connectors import Flange, RealInput, RealOutput
+from engine_model.core.component import Component
+from engine_model.core.connectors import Flange, RealInput, RealOutput
 
 SPEED_COEFFICIENT = 0.2
 

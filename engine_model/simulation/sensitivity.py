@@ -11,10 +11,10 @@ import math
 import casadi as ca
 import numpy as np
 
-from ..core.flatten import flatten
-from ..core.simulate import build_integrator, input_segments
-from .assembly import RPM, build_engine
-from .fuel_pump import rack_for_fuel
+from engine_model.core.flatten import flatten
+from engine_model.core.simulate import build_integrator, input_segments
+from engine_model.engine.assembly import RPM, build_engine
+from engine_model.fuel.fuel_pump import rack_for_fuel
 
 
 def transient_final_speed(params, steady, name, *, speed_rpm, load_initial, load_final, cycles=2,

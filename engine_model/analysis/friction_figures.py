@@ -36,8 +36,8 @@ import math
 
 import numpy as np
 
-from . import defaults as _fd
-from . import total
+from engine_model.friction import defaults as _fd
+from engine_model.friction import total
 
 #: component -> variable name of its torque
 COMPONENTS = {

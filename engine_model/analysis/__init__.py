@@ -1,0 +1,1 @@
+"""Analysis of results: cycle windows, balances, bearing and friction figures."""

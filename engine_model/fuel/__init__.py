@@ -1,0 +1,1 @@
+"""Fuel system: the fuel pump (components only)."""

@@ -1,0 +1,1 @@
+"""Governor: the speed governor moving the fuel-pump rack (components only)."""

@@ -1,0 +1,1 @@
+"""Output: writers (JSON, CSV, the per-degree trace) and figures."""

@@ -1,0 +1,1 @@
+"""Engine parameter files: units, errors, schema, loading and overrides, consistency checks."""

@@ -1,0 +1,1 @@
+"""Studies built on the drivers: the friction comparison, the modelling-core demo."""

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 from engine_model.core.component import Model
+from engine_model.core.constants import RPM
 from engine_model.core.signals import ExternalInput
 from engine_model.crank import bearing_loads
 from engine_model.crank import kinematics as kin
@@ -31,6 +32,7 @@ from engine_model.cylinder.cylinder import WALLS, Cylinder
 from engine_model.cylinder.injector import Injector
 from engine_model.cylinder.valve import Valve
 from engine_model.cylinder.wall_column import CylinderWall
+from engine_model.engine.options import ModelOptions
 from engine_model.engine.test_bed import wall_areas
 from engine_model.exhaust.wastegate import Wastegate
 from engine_model.friction.mean_friction import MeanFmepFriction
@@ -44,12 +46,6 @@ from engine_model.rotational import ConstantSpeed, Inertia, SpeedDependentLoad
 from engine_model.turbo import maps
 from engine_model.turbo.components import Compressor, Turbine
 
-RPM = 2.0 * math.pi / 60.0
-#: crankshaft models a scenario can choose (models.crankshaft)
-CRANKSHAFT_MODELS = ("rigid", "two_mass", "chain")
-#: connecting-rod models a scenario can choose (models.connecting_rod): lumped two-mass rod
-#: or rigid body (paper Appendix A); the bearing loads use the lumped rod either way (Eq. 5-9)
-CONNECTING_ROD_MODELS = ("lumped", "rigid_body")
 CHARGE_PIPE_VOLUME = 0.005  # m^3, D: compressor outlet pipe and cooler inlet tank
 
 
@@ -74,34 +70,39 @@ def full_load_torque(params, w):
     return float(np.interp(w, speeds, torques))
 
 
-def build_engine(params, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5, rack0=0.3,
-                 governor_setting=None, load_fraction0=0.1, n_cylinders=6, wall_T0=420.0,
-                 boost0=None, turbo_speed0=4000.0, friction="mean_fmep", crankshaft="rigid",
-                 connecting_rod="lumped", name="engine"):
+def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fuel0=6e-5,
+                 rack0=0.3, governor_setting=None, load_fraction0=0.1, wall_T0=420.0,
+                 boost0=None, turbo_speed0=4000.0, name="engine"):
     """The engine model (see the module docstring); ``params`` is a ParameterSet.
 
-    ``friction``: ``"mean_fmep"`` (Chen-Flynn on the crank, Eq. 30-31) or
-    ``"detailed"`` (Taraza per cylinder at its own phase, Eq. 11-26).  The
-    Chen-Flynn component is present in both, so its fmep is always in the
-    results for comparison; only the chosen one acts on the crank.
+    ``options`` (:class:`~engine_model.engine.options.ModelOptions`, default:
+    the defaults) chooses the sub-models; the built model keeps it as
+    ``model.options``:
 
-    ``crankshaft`` (transient mode): ``"rigid"`` (footnote 3, total inertia),
-    ``"two_mass"`` (Eq. 27a/b: engine side, coupling, brake inertia) or
-    ``"chain"`` (a throw per cylinder, flywheel, coupling, brake); see
-    :mod:`.crankshaft`.  The brake acts on the load side; the component named
-    ``crank`` is the engine-side reference (the flywheel for the chain).
+    * ``friction``: ``"mean_fmep"`` (Chen-Flynn on the crank, Eq. 30-31) or
+      ``"detailed"`` (Taraza per cylinder at its own phase, Eq. 11-26).  The
+      Chen-Flynn component is present in both, so its fmep is always in the
+      results for comparison; only the chosen one acts on the crank.
+    * ``crankshaft`` (transient mode): ``"rigid"`` (footnote 3, total inertia),
+      ``"two_mass"`` (Eq. 27a/b: engine side, coupling, brake inertia) or
+      ``"chain"`` (a throw per cylinder, flywheel, coupling, brake); see
+      :mod:`engine_model.crank.crankshaft`.  The brake acts on the load side; the
+      component named ``crank`` is the engine-side reference (the flywheel for
+      the chain).
+    * ``connecting_rod``: the lumped two-mass rod or the rigid body (Appendix A);
+      the bearing loads use the lumped rod either way (Eq. 5-9).
+    * ``cylinders_active``: cylinders 1 .. n of the firing order are modelled.
     """
-    if friction not in ("mean_fmep", "detailed"):
-        raise ValueError(f"friction must be 'mean_fmep' or 'detailed', got {friction!r}")
-    if crankshaft not in CRANKSHAFT_MODELS:
-        raise ValueError(f"crankshaft must be one of {CRANKSHAFT_MODELS}, got {crankshaft!r}")
-    if connecting_rod not in CONNECTING_ROD_MODELS:
-        raise ValueError(f"connecting_rod must be one of {CONNECTING_ROD_MODELS}, "
-                         f"got {connecting_rod!r}")
+    options = ModelOptions() if options is None else options
+    options.check_against(params)
+    n_cylinders = options.cylinders_active
+    friction, crankshaft = options.friction, options.crankshaft
+    connecting_rod = options.connecting_rod
     P = params
     v = P.value
     gas = DieselGas()
     model = Model(name)
+    model.options = options
     w0 = speed_rpm * RPM
     order = list(v("engine.firing_order"))[:n_cylinders] if n_cylinders < 6 else list(
         v("engine.firing_order"))

@@ -15,3 +15,7 @@ One module per component, all pure functions of floats or CasADi SX/MX:
 Friction forces carry the sign of the sliding velocity and friction torques
 are positive losses for forward rotation; the shaft balance subtracts them.
 """
+
+#: friction models an engine can use (``ModelOptions.friction``): Chen-Flynn mean fmep on the
+#: crank (Eq. 30-31) or Taraza's detailed model per cylinder at its own phase (Eq. 11-26)
+FRICTION_MODELS = ("mean_fmep", "detailed")

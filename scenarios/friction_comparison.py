@@ -30,6 +30,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from engine_model.engine.options import ModelOptions  # noqa: E402
 from engine_model.parameters.parameter_set import load_parameter_set  # noqa: E402
 from engine_model.studies import friction_study as fs
 
@@ -41,12 +42,13 @@ CASES = (("mean fmep 90 C", "mean_fmep", 90.0),
 def run_comparison(cycles=60, params=None, log=None):
     """The three cases and their comparison: (cases, summary dict)."""
     params = params or load_parameter_set()
-    mean90, det90 = [fs.run_friction_case(params, friction=f, oil_temperature_C=T,
-                                          cycles=cycles, label=lab, log=log)
+    mean90, det90 = [fs.run_friction_case(params, options=ModelOptions(friction=f),
+                                          oil_temperature_C=T, cycles=cycles, label=lab,
+                                          log=log)
                      for lab, f, T in CASES[:2]]
     lab, f, T = CASES[2]
-    det60 = fs.run_friction_case(params, friction=f, oil_temperature_C=T, cycles=cycles,
-                                 label=lab, log=log, steady=det90.result.initial)
+    det60 = fs.run_friction_case(params, options=ModelOptions(friction=f), oil_temperature_C=T,
+                                 cycles=cycles, label=lab, log=log, steady=det90.result.initial)
     cases = [mean90, det90, det60]
     summary = {
         "scenario": "10 % -> 75 % load step at 1180 rpm, constant governor setting",

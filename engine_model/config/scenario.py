@@ -81,6 +81,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
+from engine_model.engine.options import ALLOWED, NOT_BUILT, ModelOptions, OptionError
 from engine_model.parameters.errors import ConfigError, Problems, key_lines, show
 from engine_model.parameters.parameter_set import (
     DEFAULT_ENGINE_FILE,
@@ -126,12 +127,11 @@ FIELDS: dict = {
         "ramp_duration_s": Field(float, lo=0.0, hi=1e5, lo_open=True),
         "points": Field(list),
     },
-    "models": {
-        "friction": Field(str, False, "mean_fmep", ("mean_fmep", "detailed")),
-        "crankshaft": Field(str, False, "rigid", ("rigid", "two_mass", "chain")),
-        "connecting_rod": Field(str, False, "lumped", ("lumped", "rigid_body")),
-        "fuel_system": Field(str, False, "map", ("map", "detailed")),
-    },
+    # the allowed values are those of engine.options (defined by the component packages);
+    # a value named by the paper but not built is accepted here and refused by ModelOptions
+    # with its reason
+    "models": {key: Field(str, False, allowed[0], allowed + tuple(NOT_BUILT.get(key, ())))
+               for key, allowed in ALLOWED.items()},
     "engine": {
         "path": Field(str, False, "default"),
         "cylinders_active": Field(int, False, None, lo=1, hi=64),
@@ -169,14 +169,6 @@ class LoadChange:
 
 
 @dataclass(frozen=True)
-class Models:
-    friction: str = "mean_fmep"
-    crankshaft: str = "rigid"
-    connecting_rod: str = "lumped"
-    fuel_system: str = "map"
-
-
-@dataclass(frozen=True)
 class EngineOptions:
     path: Path  # resolved parameter file
     cylinders_active: int
@@ -196,7 +188,7 @@ class Scenario:
     description: str
     run: RunOptions
     load_change: LoadChange
-    models: Models
+    models: ModelOptions
     engine: EngineOptions
     overrides: dict
     parameters: ParameterSet
@@ -504,7 +496,12 @@ def _build(raw, path, origin, lines, base_dir, sets=(), set_overrides=None, set_
     lc_kwargs = {k: v for k, v in lc_got.items()}
     lc_kwargs.setdefault("type", "none")
     load_change = LoadChange(**lc_kwargs)
-    models = build(Models, "models")
+    try:
+        models = ModelOptions.from_mapping({**values["models"][0], "cylinders_active": active})
+    except OptionError as err:
+        key = str(err).split(" ", 1)[0]
+        P.add(key, str(err)[len(key):].lstrip(" =:"))
+        P.raise_if_any()
     engine = EngineOptions(path=engine_path, cylinders_active=active, as_written=written)
     return Scenario(path=path, origin=origin, description=description, run=run,
                     load_change=load_change, models=models, engine=engine,

@@ -61,6 +61,11 @@ def cylinder_names(dae):
                   key=lambda s: int(s[3:]))
 
 
+def cylinder_numbers(names):
+    """Cylinder numbers of component names ``["cyl1", "cyl5", ...]`` -> ``[1, 5, ...]``."""
+    return [int(n[len("cyl"):]) for n in names]
+
+
 def full_load_torque(params, w):
     """Full-load torque [N m] at speed w [rad/s], interpolated in the engine file's curve."""
     import numpy as np

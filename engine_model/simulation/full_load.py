@@ -1,68 +1,32 @@
 """The full-load curve: steady points at full rack over the speed range."""
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
-from engine_model.engine.assembly import RPM
+from engine_model.core.constants import RPM
 from engine_model.fuel.fuel_pump import speed_factor
-from engine_model.simulation.steady import solve_steady
+from engine_model.simulation.steady import check_operating_point
 
 
-def full_load_curve(speeds_rpm, out=None, params=None, log=None):
-    """Steady points at full rack (the fuel pump's full-load delivery at each speed)."""
-    from engine_model.parameters.parameter_set import load_parameter_set
+def full_load_curve(sim, speeds_rpm, log=None):
+    """Steady points at full rack (the fuel pump's full-load delivery at each speed).
 
-    params = params or load_parameter_set()
-    v = params.value
+    Returns one row of performance figures per speed (SI-named keys with units,
+    as :func:`.steady.performance`) plus ``converged``.
+    """
+    v = sim.parameters.value
     fuel_full = v("fuel_pump.map.fuel")[-1]
     rows = []
     for n in speeds_rpm:
+        check_operating_point(sim.parameters, n)
         fuel = fuel_full * speed_factor(n * RPM, v("fuel_pump.reference_speed"))
-        st = solve_steady(params, n, fuel=fuel, log=log)
+        st = sim.steady(n, fuel=fuel, log=log)
         row = {k: float(val) for k, val in st.performance.items()}
         row["converged"] = st.converged
         rows.append(row)
-    if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "full_load.json").write_text(json.dumps(rows, indent=2) + "\n")
-        keys = ["speed_rpm", "brake_torque_Nm", "brake_power_kW", "bmep_bar", "bsfc_g_per_kWh",
-                "air_fuel_ratio", "boost_pressure_ratio", "turbocharger_speed_rpm", "p_max_bar",
-                "exhaust_temperature_K", "fuel_per_cylinder_mg"]
-        lines = [",".join(keys)] + [",".join(f"{r[k]:.6g}" for k in keys) for r in rows]
-        (out / "full_load.csv").write_text("\n".join(lines) + "\n")
-        _plot(rows, out / "full_load.png")
     return rows
 
 
-def _plot(rows, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    n = [r["speed_rpm"] for r in rows]
-    fig, ax = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
-    ax[0, 0].plot(n, [r["brake_torque_Nm"] for r in rows], "o-")
-    ax[0, 0].plot([1250], [1520], "k*", ms=12, label="paper: 1520 N m @ 1250 rpm")
-    ax[0, 0].set_ylabel("brake torque [N m]")
-    ax[0, 0].legend(fontsize=8)
-    ax[0, 1].plot(n, [r["brake_power_kW"] for r in rows], "o-")
-    ax[0, 1].plot([1500], [236], "k*", ms=12, label="paper: 236 kW @ 1500 rpm")
-    ax[0, 1].set_ylabel("brake power [kW]")
-    ax[0, 1].legend(fontsize=8)
-    ax[1, 0].plot(n, [r["bsfc_g_per_kWh"] for r in rows], "o-")
-    ax[1, 0].set_ylabel("bsfc [g/kWh]")
-    ax[1, 1].plot(n, [r["boost_pressure_ratio"] for r in rows], "o-", label="boost ratio")
-    ax[1, 1].plot(n, [r["air_fuel_ratio"] / 10 for r in rows], "s-", label="air-fuel ratio / 10")
-    ax[1, 1].legend(fontsize=8)
-    for a in ax[1]:
-        a.set_xlabel("engine speed [rpm]")
-    for a in ax.flat:
-        a.grid(alpha=0.3)
-    fig.suptitle("Full-load curve (steady states at full rack)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
+#: columns of full_load.csv
+FULL_LOAD_COLUMNS = ["speed_rpm", "brake_torque_Nm", "brake_power_kW", "bmep_bar",
+                     "bsfc_g_per_kWh", "air_fuel_ratio", "boost_pressure_ratio",
+                     "turbocharger_speed_rpm", "p_max_bar", "exhaust_temperature_K",
+                     "fuel_per_cylinder_mg"]

@@ -11,35 +11,31 @@ import math
 import casadi as ca
 import numpy as np
 
+from engine_model.core.constants import RPM
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import build_integrator, input_segments
-from engine_model.engine.assembly import RPM, build_engine
-from engine_model.fuel.fuel_pump import rack_for_fuel
+from engine_model.engine.assembly import build_engine
+from engine_model.simulation.transient import prepare_transient
 
 
-def transient_final_speed(params, steady, name, *, speed_rpm, load_initial, load_final, cycles=2,
-                          rtol=1e-8, atol=1e-10):
+def transient_final_speed(sim, steady, name, *, speed_rpm, load_initial, load_final, cycles=2):
     """Function value -> (final crank speed [rad/s], its derivative) for free parameter ``name``.
 
     The run is the load step of :func:`.transient.run_transient` (constant
     governor setting, step to ``load_final`` at t = 0) over ``cycles`` chunks of
-    one cycle at the initial speed, started from the steady state ``steady``.
+    one cycle at the initial speed, started from the same
+    :func:`.transient.prepare_transient` start (so the derivative is that of the
+    run users make); tolerances from ``sim.solver``.
     """
-    v = params.value
-    w0 = speed_rpm * RPM
-    rack0 = rack_for_fuel(steady.fuel_per_cylinder_kg, w0, v("fuel_pump.map.rack")[0],
-                          v("fuel_pump.map.fuel")[-1], v("fuel_pump.reference_speed"))
-    model = build_engine(params, mode="transient", speed_rpm=speed_rpm,
-                         fuel0=steady.fuel_per_cylinder_kg, rack0=rack0,
-                         load_fraction0=load_initial)
-    dae = flatten(model, free=[name])
-    x0 = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
-    x0.update({"crank.w": w0, "crank.phi": 0.0, "governor.s": 1.0 - rack0, "governor.s_dot": 0.0})
-    period = 4 * math.pi / w0
-    F, xn, zn = build_integrator(dae, [0.0, period], rtol=rtol, atol=atol,
+    start = prepare_transient(sim, speed_rpm=speed_rpm, load_initial=load_initial,
+                              steady=steady, free=[name])
+    dae = start.dae
+    F, xn, zn = build_integrator(dae, [0.0, start.period], rtol=sim.solver.rtol,
+                                 atol=sim.solver.atol,
+                                 max_num_steps=sim.solver.max_steps_per_cycle,
                                  options={"fsens_err_con": True})
     p = ca.MX.sym("p")
-    x = ca.DM(dae.x0(x0) / xn)
+    x = ca.DM(dae.x0(start.x0) / xn)
     u = input_segments(dae, {"load_fraction.value": load_final}, 1)
     z = dae.z0() / zn
     for _ in range(cycles):
@@ -51,7 +47,7 @@ def transient_final_speed(params, steady, name, *, speed_rpm, load_initial, load
     return ca.Function("final_speed", [p], [w_final, ca.jacobian(w_final, p)])
 
 
-def steady_brake_torque(params, state, name, *, speed_rpm, rtol=1e-8, atol=1e-10):
+def steady_brake_torque(sim, state, name, *, speed_rpm):
     """Function value -> (cycle-mean brake torque [N m], derivative) at the steady state ``state``.
 
     One cycle of the dynamometer engine from the converged periodic state, with
@@ -59,12 +55,13 @@ def steady_brake_torque(params, state, name, *, speed_rpm, rtol=1e-8, atol=1e-10
     cycle's output grid.  Parameters that change the periodic state itself
     enter through the state's sensitivity over that cycle.
     """
-    model = build_engine(params, mode="dyno", speed_rpm=speed_rpm,
+    model = build_engine(sim.parameters, sim.options, mode="dyno", speed_rpm=speed_rpm,
                          fuel0=state.fuel_per_cylinder_kg)
     dae = flatten(model, free=[name])
     period = 4 * math.pi / (speed_rpm * RPM)
     grid = np.linspace(0.0, period, 181)
-    F, xn, zn = build_integrator(dae, grid, rtol=rtol, atol=atol)
+    F, xn, zn = build_integrator(dae, grid, rtol=sim.solver.rtol, atol=sim.solver.atol,
+                                 max_num_steps=sim.solver.max_steps_per_cycle)
     p = ca.MX.sym("p")
     xv = dae.x0({k: val for k, val in state.x0.items() if k in dae.info
                  and dae.info[k].kind == "state"})

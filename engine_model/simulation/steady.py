@@ -25,18 +25,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
+from engine_model.analysis import balances
+from engine_model.core.constants import RPM
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import Simulator
+from engine_model.crank import kinematics as kin
 from engine_model.cylinder import wall as wall_model
 from engine_model.cylinder.cylinder import WALLS
-from engine_model.engine.assembly import (
-    RPM,
-    build_engine,
-    cylinder_names,
-    full_load_torque,
-)
-
-LHV = 42.5e6
+from engine_model.engine.assembly import build_engine, cylinder_names, full_load_torque
+from engine_model.engine.test_bed import wall_areas
 
 
 @dataclass
@@ -90,8 +87,8 @@ def _outputs(n_cyl):
     return outs
 
 
-def performance(res, n_cyl, speed_rpm, swept_total):
-    """Cycle figures of a one-cycle trace of the dyno engine."""
+def performance(res, n_cyl, speed_rpm, swept_total, lhv):
+    """Cycle figures of a one-cycle trace of the dyno engine (``lhv``: fuel's LHV [J/kg])."""
     t = np.asarray(res.t)
     span = t[-1] - t[0]
     mean = lambda n: float(np.trapezoid(res[n], t) / span)  # noqa: E731
@@ -122,7 +119,7 @@ def performance(res, n_cyl, speed_rpm, swept_total):
         "p_max_bar": max(float(np.max(res[f"cyl{c}.p"])) for c in range(1, n_cyl + 1)) / 1e5,
         "exhaust_temperature_K": mean("exhaust_manifold.T"),
         "exhaust_pressure_bar": mean("exhaust_manifold.p") / 1e5,
-        "indicated_efficiency": work / (fuel * LHV) if fuel > 0 else math.nan,
+        "indicated_efficiency": work / (fuel * lhv) if fuel > 0 else math.nan,
         "mass_balance_error": (air + burnt - exhaust) / exhaust if exhaust else math.nan,
         "compressor_out_of_map": float(np.max(res["compressor.out_of_map"])),
         "turbine_out_of_map": float(np.max(res["turbine.out_of_map"])),
@@ -131,8 +128,6 @@ def performance(res, n_cyl, speed_rpm, swept_total):
 
 def _wall_profiles(res, params, n_cyl, x):
     """Set each wall's nodes to the steady conduction profile for its mean heat flux."""
-    from engine_model.engine.test_bed import wall_areas
-
     areas = wall_areas(params)
     t = np.asarray(res.t)
     v = params.value
@@ -148,49 +143,84 @@ def _wall_profiles(res, params, n_cyl, x):
                 x[f"wall{c}_{part}.T_nodes[{i}]"] = T_out + q * (L - xi) / k
 
 
-def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
-                 tol=2e-4, max_cycles=40, turbo_speedup=20.0, x0=None, log=None,
-                 rtol=1e-6, atol=1e-8, n_cylinders=6, keep_trace=False, friction="mean_fmep",
-                 connecting_rod="lumped"):
-    """The cycle-periodic operating point at ``speed_rpm``.
+def steady_load_torque(params, options, speed_rpm, load_fraction):
+    """Brake torque [N m] of ``load_fraction`` of full load at ``speed_rpm``.
+
+    With fewer cylinders active the full-load torque scales with their number, as
+    the brake's C2 does in build_engine (the single-cylinder version of paper Fig. 8).
+    """
+    n_all = params.value("engine.cylinders")
+    return (load_fraction * full_load_torque(params, speed_rpm * RPM)
+            * options.cylinders_active / n_all)
+
+
+def check_operating_point(params, speed_rpm, load_fraction=None):
+    """Refuse a speed outside the engine's range or a load fraction outside [0, 1.5].
+
+    Raises ValueError naming the option and the value (exit status 2 at the CLI).
+    """
+    lo = params.value("engine.speed_min") / RPM
+    hi = params.value("engine.speed_max") / RPM
+    if not math.isfinite(speed_rpm) or not lo <= speed_rpm <= hi:
+        raise ValueError(f"speed {speed_rpm:g} rpm is outside the engine's speed range "
+                         f"[{lo:g}, {hi:g}] rpm (engine.speed_min, engine.speed_max)")
+    if load_fraction is not None and (not math.isfinite(load_fraction)
+                                      or not 0.0 <= load_fraction <= MAX_LOAD_FRACTION):
+        raise ValueError(f"load fraction {load_fraction:g} is outside [0, {MAX_LOAD_FRACTION:g}] "
+                         "(fraction of the full-load torque at that speed; above 1: overload)")
+
+
+#: largest load fraction of a steady point (an overload, as test beds run 110 %)
+MAX_LOAD_FRACTION = 1.5
+
+
+def _dyno_model(sim, speed_rpm, fuel):
+    """The dynamometer engine at ``speed_rpm`` with ``turbo.J`` free, and its first guesses."""
+    level = min(fuel / 1.9e-4, 1.2)
+    model = build_engine(sim.parameters, sim.options, mode="dyno", speed_rpm=speed_rpm,
+                         fuel0=fuel, boost0=1.0e5 + 1.2e5 * level,
+                         turbo_speed0=30000 * RPM + 60000 * RPM * level)
+    return flatten(model, free=["turbo.J"])
+
+
+def solve_steady(sim, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
+                 turbo_speedup=20.0, x0=None, log=None, keep_trace=False):
+    """The cycle-periodic operating point at ``speed_rpm`` of the Simulation ``sim``.
 
     Give the load as ``load_fraction`` (of the full-load torque at this speed),
     as a brake ``torque`` [N m], or give the ``fuel`` per cylinder per cycle [kg]
     directly (then the torque is what comes out, as on a full-load curve).
+    Tolerances, the cycles allowed and the acceptance tolerance come from
+    ``sim.solver`` (:class:`~engine_model.simulation.settings.SolverSettings`).
     """
     started = _time.perf_counter()
+    params, solver = sim.parameters, sim.solver
+    n_cylinders = sim.options.cylinders_active
     v = params.value
+    lhv = v("combustion.lhv")
+    tol, max_cycles = solver.steady_tol, solver.steady_max_cycles
     if load_fraction is not None:
-        # with fewer cylinders active the full-load torque scales with their number, as the
-        # brake's C2 does in build_engine (the single-cylinder version of paper Fig. 8)
-        torque = load_fraction * full_load_torque(params, speed_rpm * RPM) * n_cylinders / 6.0
+        torque = steady_load_torque(params, sim.options, speed_rpm, load_fraction)
     if torque is None and fuel is None:
         raise ValueError("give load_fraction, torque or fuel")
     fuel_fixed = fuel is not None
-    from engine_model.crank import kinematics as kin
-
     swept = n_cylinders * kin.swept_volume(v("geometry.bore"), v("geometry.crank_radius"))
     # first guess of the fuel from an indicated efficiency of 0.45 and fmep 1.3 bar
     if fuel is None:
         bmep = 4 * math.pi * torque / swept
-        fuel = max((bmep + 1.3e5) * swept / n_cylinders / (0.45 * LHV), 1e-5)
-    model = build_engine(params, mode="dyno", speed_rpm=speed_rpm, fuel0=fuel,
-                         n_cylinders=n_cylinders, boost0=1.0e5 + 1.2e5 * min(fuel / 1.9e-4, 1.2),
-                         turbo_speed0=30000 * RPM + 60000 * RPM * min(fuel / 1.9e-4, 1.2),
-                         friction=friction, connecting_rod=connecting_rod)
-    dae = flatten(model, free=["turbo.J"])
+        fuel = max((bmep + 1.3e5) * swept / n_cylinders / (0.45 * lhv), 1e-5)
+    dae = _dyno_model(sim, speed_rpm, fuel)
     J_real = float(dae.info["turbo.J"].start)
-    from engine_model.analysis import balances
-
     spec = balances.prepare(dae, params, cylinder_names(dae), turbo_J=J_real)
     period = 4 * math.pi / (speed_rpm * RPM)
-    grid = np.linspace(0.0, period, 721)
+    grid = np.linspace(0.0, period, solver.points_per_cycle)
     outs = _outputs(n_cylinders) + [n for n in dae.x_names]
     outs += [n for n in spec.names if n not in outs]
-    sim = Simulator(dae, grid, outputs=outs, rtol=rtol, atol=atol)
+    integ = Simulator(dae, grid, outputs=outs, rtol=solver.rtol, atol=solver.atol,
+                      max_num_steps=solver.max_steps_per_cycle)
     x = dict(x0) if x0 else None
     history = []
-    slope = n_cylinders * LHV * 0.45 / (4 * math.pi)  # d(torque)/d(fuel), first guess
+    slope = n_cylinders * lhv * 0.45 / (4 * math.pi)  # d(torque)/d(fuel), first guess
     prev = None
     real_cycles = 0
     converged = False
@@ -205,8 +235,8 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
     for cycle in range(1, hold * max_cycles + 1):
         fast = real_cycles == 0
         J = J_real / turbo_speedup if fast else J_real
-        res = sim.run(x0=x, p={"turbo.J": J}, u={"fuel_cmd.value": fuel})
-        perf = performance(res, n_cylinders, speed_rpm, swept)
+        res = integ.run(x0=x, p={"turbo.J": J}, u={"fuel_cmd.value": fuel})
+        perf = performance(res, n_cylinders, speed_rpm, swept, lhv)
         history.append({"cycle": cycle, "fuel_mg": fuel * 1e6, "turbo_inertia": J, **perf})
         if log:
             log(f"steady {speed_rpm:.0f} rpm, cycle {cycle}: torque {perf['brake_torque_Nm']:.1f}"
@@ -214,10 +244,7 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
                 f" turbo {perf['turbocharger_speed_rpm']:.0f} rpm"
                 + (" (fast rotor)" if fast else ""))
         x = {n: float(res[n][-1]) for n in dae.x_names if not dae.info[n].accumulator}
-        keys = ("brake_torque_Nm", "boost_pressure_bar", "turbocharger_speed_rpm",
-                "exhaust_temperature_K")
-        change = (max(abs(perf[k] - prev[k]) / max(abs(prev[k]), 1.0) for k in keys)
-                  if prev else math.inf)
+        change = _relative_change(perf, prev)
         torque_err = 0.0 if fuel_fixed else (perf["brake_torque_Nm"] - torque) / max(torque, 50.0)
         if fast and change < 20 * tol and abs(torque_err) < 20 * tol:
             real_cycles = 1  # settled with the fast rotor: go on with the real one
@@ -228,27 +255,41 @@ def solve_steady(params, speed_rpm, load_fraction=None, *, torque=None, fuel=Non
                 break
         prev = perf
         if not fuel_fixed and cycle % hold == 0:
-            # secant on the fuel, the slope refreshed from the last two updates
-            if (len(history) > hold and abs(history[-1]["fuel_mg"]
-                                            - history[-1 - hold]["fuel_mg"]) > 1e-3):
-                df = (history[-1]["fuel_mg"] - history[-1 - hold]["fuel_mg"]) * 1e-6
-                dT = history[-1]["brake_torque_Nm"] - history[-1 - hold]["brake_torque_Nm"]
-                if dT / df > 0.2 * slope:
-                    slope = dT / df
-            fuel = max(fuel - (perf["brake_torque_Nm"] - torque) / slope, 1e-6)
+            fuel, slope = _secant_fuel(history, hold, fuel, slope, perf["brake_torque_Nm"] - torque)
         _wall_profiles(res, params, n_cylinders, x)
     perf = history[-1]
+    full = steady_load_torque(params, sim.options, speed_rpm, 1.0)
     state = SteadyState(speed_rpm, (load_fraction if load_fraction is not None else
-                                    perf["brake_torque_Nm"] / full_load_torque(params, speed_rpm * RPM)
-                                    / (n_cylinders / 6.0)),
+                                    perf["brake_torque_Nm"] / full),
                         fuel, x, {k: perf[k] for k in perf if k not in ("cycle", "turbo_inertia")},
                         cycle, converged, history, _time.perf_counter() - started,
                         res if keep_trace else None)
     if res is not None:
         state.start_speed_offset = start_speed_offset(res.t, res["crank.flange.tau"],
-                                                      params.value("crankshaft.total_inertia"))
+                                                      v("crankshaft.total_inertia"))
         # the rotor inertia the last cycle ran with (reduced while the rotor is helped along)
         spec.turbo_J = J
         state.balances = balances.cycle_balances(res.__getitem__, res.t, spec,
                                                  [(res.t[0], res.t[-1])])[0]
     return state
+
+
+#: the figures whose cycle-to-cycle change decides convergence
+_SETTLING = ("brake_torque_Nm", "boost_pressure_bar", "turbocharger_speed_rpm",
+             "exhaust_temperature_K")
+
+
+def _relative_change(perf, prev):
+    if not prev:
+        return math.inf
+    return max(abs(perf[k] - prev[k]) / max(abs(prev[k]), 1.0) for k in _SETTLING)
+
+
+def _secant_fuel(history, hold, fuel, slope, torque_error):
+    """Secant step on the fuel, the slope refreshed from the last two updates."""
+    if len(history) > hold and abs(history[-1]["fuel_mg"] - history[-1 - hold]["fuel_mg"]) > 1e-3:
+        df = (history[-1]["fuel_mg"] - history[-1 - hold]["fuel_mg"]) * 1e-6
+        dT = history[-1]["brake_torque_Nm"] - history[-1 - hold]["brake_torque_Nm"]
+        if dT / df > 0.2 * slope:
+            slope = dT / df
+    return max(fuel - torque_error / slope, 1e-6), slope

@@ -23,13 +23,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine_model.analysis import balances
+from engine_model.core.constants import RPM
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import IntegrationError, Simulator
 from engine_model.crank import kinematics as kin
 from engine_model.crank.crankshaft import initial_state as crankshaft_initial_state
-from engine_model.engine.assembly import RPM, build_engine, cylinder_names
+from engine_model.engine.assembly import build_engine, cylinder_names, cylinder_numbers
 from engine_model.fuel.fuel_pump import rack_for_fuel
-from engine_model.simulation.steady import solve_steady
 
 TRACE = ["crank.phi", "crank.w", "governor.rack", "inlet_manifold.p", "inlet_manifold.T",
          "exhaust_manifold.p", "exhaust_manifold.T", "turbo.w", "compressor.mdot",
@@ -64,7 +65,7 @@ OPTIONAL_TRACE = [
 RETRY_PIECES = 12
 
 
-def _idas_message(err):
+def idas_message(err):
     """The informative line of a CasADi/IDAS error (the flag and IDAS's own words)."""
     lines = [ln.strip() for ln in str(err).splitlines() if ln.strip()]
     for ln in reversed(lines):
@@ -125,7 +126,7 @@ def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max
         try:
             r = sub.run(x0=x_here, u=seg, p=p_values, t_offset=t_now + local[j * step])
         except IntegrationError as e:
-            message = _idas_message(e)
+            message = idas_message(e)
             break
         parts.append(r)
         x_here = {nm: float(r[nm][-1]) for nm in dae.x_names}
@@ -143,21 +144,83 @@ def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max
               f"(t = {t_fail:.4f} s; IDAS: {message}); states furthest from nominal: {states}")
     return res, {"reason": reason, "cycle": cycle, "crank_angle_deg": round(deg, 3),
                  "crank_angle_total_deg": round(math.degrees(phi), 3), "time_s": round(t_fail, 6),
-                 "idas": message, "first_error": _idas_message(err), "states": worst}
+                 "idas": message, "first_error": idas_message(err), "states": worst}
+
+
+@dataclass
+class TransientStart:
+    """The start of a transient, built once for the run and for its derivatives.
+
+    The engine model in transient mode at the steady point, its flat DAE (with
+    ``free`` parameters symbolic), and the initial state: the steady state's
+    periodic state at cylinder 1's firing TDC, ``crank.phi`` = 0 at the load
+    change, an elastic shaft statically twisted under the initial load torque (a
+    zero-twist start would ring at the shaft's natural frequency), the free crank
+    at its in-cycle speed at firing TDC (not the cycle mean), and the governor's
+    sleeve at the rack that delivers the steady fuel.
+    """
+
+    model: object
+    dae: object
+    x0: dict
+    rack0: float
+    steady: object
+    speed_rpm: float
+    load_initial: float
+    cylinders: list
+
+    @property
+    def period(self):
+        """Duration [s] of one cycle at the initial speed."""
+        return 4 * math.pi / (self.speed_rpm * RPM)
+
+
+def prepare_transient(sim, *, speed_rpm, load_initial, steady=None, free=(), log=None):
+    """The :class:`TransientStart` of a load change from the steady point (solved if not given)."""
+    params, options = sim.parameters, sim.options
+    v = params.value
+    if steady is None:
+        steady = sim.steady(speed_rpm, load_initial, log=log)
+    w0 = speed_rpm * RPM
+    rack0 = rack_for_fuel(steady.fuel_per_cylinder_kg, w0, v("fuel_pump.map.rack")[0],
+                          v("fuel_pump.map.fuel")[-1], v("fuel_pump.reference_speed"))
+    model = build_engine(params, options, mode="transient", speed_rpm=speed_rpm,
+                         fuel0=steady.fuel_per_cylinder_kg, rack0=rack0,
+                         load_fraction0=load_initial)
+    dae = flatten(model, free=free)
+    x = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
+    cyl_names = cylinder_names(dae)
+    brake = model.children["brake"].parameters
+    tau0 = load_initial * (brake["C1"].value + brake["C2"].value * w0 ** brake["C3"].value)
+    x.update(crankshaft_initial_state(params, options.crankshaft, cylinder_numbers(cyl_names),
+                                      tau0, w0 + steady.start_speed_offset))
+    x["governor.s"] = 1.0 - rack0
+    x["governor.s_dot"] = 0.0
+    return TransientStart(model, dae, x, rack0, steady, speed_rpm, load_initial, cyl_names)
 
 
 @dataclass
 class TransientResult:
-    """Per-degree trace (by name, SI) and per-cycle table of a transient run."""
+    """Per-degree trace (by name, SI) of a transient run and what it ran on.
+
+    ``cycles`` is filled by the analysis layer (``analysis.cycles.cycle_table``);
+    the driver leaves it empty.
+    """
 
     trace: dict
     units: dict
-    cycles: list
-    summary: dict
     complete: bool
-    reason: str = "completed"
-    initial: object = None
-    extra: dict = field(default_factory=dict)
+    reason: str
+    initial: object  # the SteadyState the run started from
+    dae: object
+    cylinders: list
+    swept_volume: float  # m^3, the whole engine
+    wall_time_s: float
+    final_state: dict
+    balance_spec: object = None
+    failure: dict | None = None
+    start: TransientStart | None = None
+    cycles: list = field(default_factory=list)
 
 
 def _progress(k, n, cycle_row, started, stream=sys.stderr):
@@ -175,79 +238,47 @@ def _progress(k, n, cycle_row, started, stream=sys.stderr):
         stream.write("\n")
 
 
-def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=None,
-                  rtol=1e-6, atol=1e-8, n_cylinders=6, steady=None, stall_rpm=None,
-                  overspeed_rpm=None, free=(), p_values=None, on_cycle=None,
-                  friction="mean_fmep", crankshaft="rigid", connecting_rod="lumped",
-                  max_num_steps=20000):
-    """Run ``cycles`` engine cycles; ``load_profile(t)`` gives the load fraction at time t.
+def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=None,
+                  log=None, stall_rpm=None, overspeed_rpm=None, free=(), p_values=None,
+                  on_cycle=None, trace="standard"):
+    """Run ``cycles`` engine cycles of the Simulation ``sim``; ``load_profile(t)`` gives the
+    load fraction at time t.
 
     Returns a :class:`TransientResult`.  ``stall_rpm`` / ``overspeed_rpm`` end
     the run cleanly with that reason.  ``free`` parameters stay symbolic
-    (their values in ``p_values``), for sensitivities.  ``max_num_steps``: IDAS
-    steps allowed per cycle chunk (and per piece of a retried chunk).
+    (their values in ``p_values``), for sensitivities.  IDAS's tolerances, its
+    steps allowed per cycle chunk (and per piece of a retried chunk) and the
+    output step come from ``sim.solver``.  ``trace``: which quantities are
+    traced per degree besides what the cycle table and balances need ("none",
+    "standard" or "full", see :mod:`engine_model.engine.trace_sets`).
 
     An IDAS failure ends the run cleanly too: the failed cycle is retried in
     :data:`RETRY_PIECES` pieces (which often gets through: the step-size history
     starts afresh); if a piece still fails, the trace is kept up to the last piece
-    that succeeded and ``result.extra["failure"]`` says where (cycle, crank angle,
+    that succeeded and ``result.failure`` says where (cycle, crank angle,
     time) and which states were furthest out of their nominal range there.
     """
     started = _time.perf_counter()
+    params, solver = sim.parameters, sim.solver
     v = params.value
-    if steady is None:
-        steady = solve_steady(params, speed_rpm, load_initial, log=log, n_cylinders=n_cylinders,
-                              friction=friction, connecting_rod=connecting_rod)
+    start = prepare_transient(sim, speed_rpm=speed_rpm, load_initial=load_initial,
+                              steady=steady, free=free, log=log)
+    dae, x, cyl_names = start.dae, dict(start.x0), start.cylinders
     w0 = speed_rpm * RPM
-    rack0 = rack_for_fuel(steady.fuel_per_cylinder_kg, w0, v("fuel_pump.map.rack")[0],
-                          v("fuel_pump.map.fuel")[-1], v("fuel_pump.reference_speed"))
-    model = build_engine(params, mode="transient", speed_rpm=speed_rpm,
-                         fuel0=steady.fuel_per_cylinder_kg, rack0=rack0,
-                         load_fraction0=load_initial, n_cylinders=n_cylinders,
-                         friction=friction, crankshaft=crankshaft,
-                         connecting_rod=connecting_rod)
-    dae = flatten(model, free=free)
-    x = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
-    cyl_names = cylinder_names(dae)
-    # crank.phi = 0 at the load change; an elastic shaft starts with the static twist of its
-    # segments under the initial load torque (a zero-twist start would ring at the shaft's
-    # natural frequency), and the free crank at its in-cycle speed at firing TDC, not at the
-    # cycle mean
-    brake = model.children["brake"].parameters
-    tau0 = load_initial * (brake["C1"].value + brake["C2"].value * w0 ** brake["C3"].value)
-    x.update(crankshaft_initial_state(params, crankshaft, [int(c[3:]) for c in cyl_names], tau0,
-                                      w0 + steady.start_speed_offset))
-    x["governor.s"] = 1.0 - rack0
-    x["governor.s_dot"] = 0.0
-    outs = list(TRACE) + [f"{c}.{q}" for c in cyl_names for q in PER_CYLINDER]
-    outs += [f"inj{c[3:]}.m_held" for c in cyl_names]
-    outs += [f"fric{c[3:]}.{q}" for c in cyl_names for q in PER_CYLINDER_FRICTION
-             if f"fric{c[3:]}.{q}" in dae.outputs]
+    outs = _trace_names(dae, cyl_names)
     seen = set(outs)
-    for pat in OPTIONAL_TRACE:
-        for n in dae.outputs:
-            if n not in seen and fnmatch.fnmatchcase(n, pat):
-                outs.append(n)
-                seen.add(n)
     # what the per-cycle mass and energy balances need traced (see balances.py)
-    from engine_model.analysis import balances
-
     spec = balances.prepare(dae, params, cyl_names)
-    for n in spec.names:
-        if n not in seen:
-            outs.append(n)
-            seen.add(n)
+    outs += [n for n in spec.names if n not in seen]
     chunks = {n: [] for n in outs + ["time"]}
     t_now, w_now = 0.0, w0
     reason, complete = "completed", True
-    per_cycle = []
+    n_cylinders = len(cyl_names)
     swept = n_cylinders * kin.swept_volume(v("geometry.bore"), v("geometry.crank_radius"))
-    n_pts = 721
-    period = 4 * math.pi / w0
-    local = np.linspace(0.0, period, n_pts)
+    local = np.linspace(0.0, start.period, solver.points_per_cycle)
     sim_outputs = outs + [n for n in dae.x_names if n not in outs]
-    sim = Simulator(dae, local, outputs=sim_outputs, rtol=rtol, atol=atol,
-                    max_num_steps=max_num_steps)
+    integ = Simulator(dae, local, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
+                      max_num_steps=solver.max_steps_per_cycle)
     failure = None
     # chunks last one cycle at the initial speed; run until the crank has turned through the
     # requested number of whole cycles (a drooping engine needs a chunk or two more)
@@ -258,13 +289,14 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
         mid = 0.5 * (grid[1:] + grid[:-1])
         u = {"load_fraction.value": np.array([load_profile(tt) for tt in mid])}
         try:
-            res = sim.run(x0=x, u=u, p=p_values, t_offset=t_now)
+            res = integ.run(x0=x, u=u, p=p_values, t_offset=t_now)
         except IntegrationError as err:
             if log is not None:
-                log(f"IDAS failed in chunk {k} ({_idas_message(err)}); retrying it in "
+                log(f"IDAS failed in chunk {k} ({idas_message(err)}); retrying it in "
                     f"{RETRY_PIECES} pieces")
             res, failure = _retry_in_pieces(dae, local, sim_outputs, x, u, p_values, t_now,
-                                            rtol, atol, max_num_steps, err)
+                                            solver.rtol, solver.atol, solver.max_steps_per_cycle,
+                                            err)
             if failure is not None:
                 if res is not None:  # the pieces that got through
                     _append_chunk(chunks, outs, res)
@@ -283,7 +315,6 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
         else:
             log(f"cycle {done}/{cycles}: {row['speed_rpm']:.1f} rpm, rack {row['rack']:.3f}, "
                 f"boost {row['boost_bar']:.3f} bar")
-        per_cycle.append(row)
         if on_cycle:
             on_cycle(k, row)
         if stall_rpm is not None and w_now / RPM < stall_rpm:
@@ -295,12 +326,21 @@ def run_transient(params, *, speed_rpm, load_initial, load_profile, cycles, log=
             break
     trace = {n: np.concatenate(chunks[n]) for n in chunks if chunks[n]}
     units = {n: dae.unit(n) for n in outs}
-    from engine_model.output.report import cycle_table
+    return TransientResult(trace, units, complete, reason, start.steady, dae, cyl_names, swept,
+                           _time.perf_counter() - started, x, spec, failure, start)
 
-    result = TransientResult(trace, units, [], {}, complete, reason, steady,
-                           {"dae": dae, "swept_volume": swept, "cylinders": cyl_names,
-                            "wall_time_s": _time.perf_counter() - started,
-                            "final_state": x, "balance_spec": spec, "failure": failure})
-    if trace:
-        result.cycles = cycle_table(result)[:cycles]
-    return result
+
+def _trace_names(dae, cyl_names):
+    """The outputs traced per degree (the full set), in a stable order."""
+    outs = list(TRACE) + [f"{c}.{q}" for c in cyl_names for q in PER_CYLINDER]
+    nums = cylinder_numbers(cyl_names)
+    outs += [f"inj{c}.m_held" for c in nums]
+    outs += [f"fric{c}.{q}" for c in nums for q in PER_CYLINDER_FRICTION
+             if f"fric{c}.{q}" in dae.outputs]
+    seen = set(outs)
+    for pat in OPTIONAL_TRACE:
+        for n in dae.outputs:
+            if n not in seen and fnmatch.fnmatchcase(n, pat):
+                outs.append(n)
+                seen.add(n)
+    return outs

@@ -28,7 +28,9 @@ from engine_model.analysis.friction_figures import (
     TOTAL,
     friction_cycle_figures,
 )
-from engine_model.simulation.transient import run_transient
+from engine_model.analysis.runs import transient_with_table
+from engine_model.engine.options import ModelOptions
+from engine_model.simulation import Simulation, SolverSettings
 
 SPEED_RPM = 1180.0
 LOAD_INITIAL = 0.10
@@ -122,10 +124,11 @@ def friction_per_cycle(result, n_cylinders=6, n_cycles=None):
     return rows
 
 
-def run_friction_case(params, *, friction="detailed", oil_temperature_C=90.0, cycles=60,
+def run_friction_case(params, *, options=None, oil_temperature_C=90.0, cycles=60,
                       speed_rpm=SPEED_RPM, load_initial=LOAD_INITIAL, load_final=LOAD_FINAL,
-                      label=None, log=None, keep_result=True, **kw):
-    """Run the load step with ``friction`` ('mean_fmep' or 'detailed') and oil temperature.
+                      label=None, log=None, keep_result=True, solver=None, **kw):
+    """Run the load step with the model ``options`` (default: detailed friction) and oil
+    temperature.
 
     The oil temperature is set through ``friction.oil.temperature`` (K inside);
     the mean-fmep model does not depend on it.  ``steady`` (passed on to
@@ -135,11 +138,13 @@ def run_friction_case(params, *, friction="detailed", oil_temperature_C=90.0, cy
     whose ``cycles`` rows carry the transient's cycle table and, for the
     detailed model, the columns of :func:`friction_per_cycle`.
     """
+    options = options or ModelOptions(friction="detailed")
+    friction = options.friction
     T_oil = oil_temperature_C + 273.15
-    p = params.override(OIL_TEMPERATURE, T_oil)
-    res = run_transient(p, speed_rpm=speed_rpm, load_initial=load_initial,
-                        load_profile=lambda t: load_final, cycles=cycles, friction=friction,
-                        log=log, **kw)
+    sim = Simulation(params.override(OIL_TEMPERATURE, T_oil), options,
+                     solver or SolverSettings())
+    res = transient_with_table(sim, speed_rpm=speed_rpm, load_initial=load_initial,
+                               load_profile=lambda t: load_final, cycles=cycles, log=log, **kw)
     rows = [dict(r) for r in res.cycles]
     if friction == "detailed" and rows:
         # computed once, by the cycle table (report.add_friction_columns)
@@ -148,7 +153,7 @@ def run_friction_case(params, *, friction="detailed", oil_temperature_C=90.0, cy
     label = label or f"{friction} {oil_temperature_C:g} C"
     case = FrictionCase(label, friction, T_oil, rows, res if keep_result else None,
                         {"initial_speed_rpm": float(speed_rpm), "complete": res.complete,
-                         "reason": res.reason, "wall_time_s": res.extra.get("wall_time_s")})
+                         "reason": res.reason, "wall_time_s": res.wall_time_s})
     return case
 
 

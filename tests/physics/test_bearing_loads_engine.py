@@ -37,21 +37,23 @@ FIRING_ORDER = (1, 5, 3, 6, 2, 4)
 def runs():
     import time
 
+    from engine_model.analysis.runs import transient_with_table
+    from engine_model.engine.options import ModelOptions
     from engine_model.parameters.parameter_set import load_parameter_set
-    from engine_model.simulation.steady import solve_steady
-    from engine_model.simulation.transient import run_transient
+    from engine_model.simulation import Simulation
 
     P = load_parameter_set()
     started = time.perf_counter()
-    steady = solve_steady(P, SPEED_RPM, 0.10)
+    steady = Simulation(P).steady(SPEED_RPM, 0.10)
     wall = {"steady_s": time.perf_counter() - started}
     out = {"params": P}
     for rod in ("lumped", "rigid_body"):
         # both from the same steady state, so that the rod model is the only difference
         started = time.perf_counter()
-        out[rod] = run_transient(P, speed_rpm=SPEED_RPM, load_initial=0.10,
-                                 load_profile=lambda t: 0.75, cycles=CYCLES, steady=steady,
-                                 connecting_rod=rod, log=lambda s: None)
+        sim = Simulation(P, ModelOptions(connecting_rod=rod))
+        out[rod] = transient_with_table(sim, speed_rpm=SPEED_RPM, load_initial=0.10,
+                                        load_profile=lambda t: 0.75, cycles=CYCLES,
+                                        steady=steady, log=lambda s: None)
         wall[f"{rod}_s"] = time.perf_counter() - started
     out["wall"] = wall
     print("\nwall times:", json.dumps({k: round(v, 1) for k, v in wall.items()}))

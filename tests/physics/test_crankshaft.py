@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from engine_model.analysis.runs import transient_with_table
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import simulate
 from engine_model.crank.crankshaft import (
@@ -21,8 +22,10 @@ from engine_model.crank.crankshaft import (
     shaft_model,
 )
 from engine_model.engine.assembly import full_load_torque
+from engine_model.engine.options import ModelOptions
 from engine_model.parameters.parameter_set import load_parameter_set
 from engine_model.rotational import TorqueSource
+from engine_model.simulation import Simulation, SolverSettings
 
 SPEED = 1180.0
 RPM = 2 * math.pi / 60
@@ -144,28 +147,26 @@ def _last_cycle_twist(res):
 
 
 def _single(params, load, steady, stiffness_factor=1.0, cycles=6):
-    from engine_model.simulation.transient import run_transient
-
     P = params
     if stiffness_factor != 1.0:
         P = params.with_overrides({"crankshaft.stiffness":
                                    stiffness_factor * params.value("crankshaft.stiffness")})
     # rtol 1e-7: at the default 1e-6 IDAS stalls once in a while in the single-cylinder intake
     # stroke (the six-cylinder turbocharger's exhaust manifold then sits at ambient pressure)
-    res = run_transient(P, speed_rpm=SPEED, load_initial=load, load_profile=lambda t: load,
-                        cycles=cycles, n_cylinders=1, crankshaft="two_mass", steady=steady,
-                        log=lambda m: None, rtol=1e-7, atol=1e-9)
+    sim = Simulation(P, ModelOptions(crankshaft="two_mass", cylinders_active=1),
+                     SolverSettings(rtol=1e-7, atol=1e-9))
+    res = transient_with_table(sim, speed_rpm=SPEED, load_initial=load,
+                               load_profile=lambda t: load, cycles=cycles, steady=steady,
+                               log=lambda m: None)
     assert res.complete, res.reason
     return res
 
 
 @pytest.fixture(scope="module")
 def single_cylinder(params):
-    from engine_model.simulation.steady import solve_steady
-
     out = {}
     for load in (0.70, 0.25):
-        st = solve_steady(params, SPEED, load, n_cylinders=1)
+        st = Simulation(params, ModelOptions(cylinders_active=1)).steady(SPEED, load)
         # one sixth of the full-load torque (the brake's scaling with cylinders_active)
         target = load * full_load_torque(params, SPEED * RPM) / 6.0
         assert abs(st.performance["brake_torque_Nm"] - target) < 0.01 * target
@@ -188,7 +189,7 @@ def test_single_cylinder_twist_fig8(single_cylinder):
               f"minimum in the late compression stroke {tw[comp].min():+.4f} deg; "
               f"cycle min {tw.min():+.4f} deg at {ang[np.argmin(tw)]:.1f}; "
               f"mean {res.cycles[-1]['twist_mean_deg']:+.4f} deg; wall "
-              f"{res.extra['wall_time_s']:.1f} s")
+              f"{res.wall_time_s:.1f} s")
         # the gas torque during compression twists the shaft backwards ...
         assert tw[comp].min() < 0.0
         # ... and combustion drives it forwards: the cycle's largest twist early in expansion
@@ -205,23 +206,22 @@ def test_single_cylinder_twist_fig8(single_cylinder):
 
 @pytest.fixture(scope="module")
 def load_increase(params):
-    from engine_model.simulation.steady import solve_steady
-    from engine_model.simulation.transient import run_transient
-
-    st = solve_steady(params, SPEED, 0.10)
+    st = Simulation(params).steady(SPEED, 0.10)
     runs = {}
     for kind in ("two_mass", "rigid", "chain"):
-        runs[kind] = run_transient(params, speed_rpm=SPEED, load_initial=0.10,
-                                   load_profile=lambda t: 0.75, cycles=8, steady=st,
-                                   log=lambda m: None, crankshaft=kind)
-        print(kind, "wall", round(runs[kind].extra["wall_time_s"], 1), "s")
+        runs[kind] = transient_with_table(Simulation(params, ModelOptions(crankshaft=kind)),
+                                          speed_rpm=SPEED, load_initial=0.10,
+                                          load_profile=lambda t: 0.75, cycles=8, steady=st,
+                                          log=lambda m: None)
+        print(kind, "wall", round(runs[kind].wall_time_s, 1), "s")
     # Fig. 10's stiffness effect: the same step with half and double the coupling stiffness
     k = params.value("crankshaft.stiffness")
     for key, factor in (("half", 0.5), ("double", 2.0)):
-        runs[key] = run_transient(params.override("crankshaft.stiffness", factor * k),
-                                  speed_rpm=SPEED, load_initial=0.10,
-                                  load_profile=lambda t: 0.75, cycles=5, steady=st,
-                                  log=lambda m: None, crankshaft="two_mass")
+        sim = Simulation(params.override("crankshaft.stiffness", factor * k),
+                         ModelOptions(crankshaft="two_mass"))
+        runs[key] = transient_with_table(sim, speed_rpm=SPEED, load_initial=0.10,
+                                         load_profile=lambda t: 0.75, cycles=5, steady=st,
+                                         log=lambda m: None)
     return runs
 
 

@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from engine_model.engine.assembly import RPM
+from engine_model.analysis.cycles import cycle_table
+from engine_model.core.constants import RPM
+from engine_model.engine.assembly import full_load_torque
 from engine_model.parameters.parameter_set import load_parameter_set
-from engine_model.simulation.steady import solve_steady
-from engine_model.simulation.transient import run_transient
+from engine_model.simulation import Simulation, SolverSettings
 
 SPEED = 1180.0
 
@@ -17,18 +18,20 @@ def params():
 
 
 @pytest.fixture(scope="module")
-def steady_10(params):
-    return solve_steady(params, SPEED, 0.10)
+def sim(params):
+    return Simulation(params)
 
 
-def test_steady_point_meets_its_load_and_conserves_mass(params):
-    st = solve_steady(params, SPEED, 0.75)
+@pytest.fixture(scope="module")
+def steady_10(sim):
+    return sim.steady(SPEED, 0.10)
+
+
+def test_steady_point_meets_its_load_and_conserves_mass(params, sim):
+    st = sim.steady(SPEED, 0.75)
     perf = st.performance
     print({k: round(v, 4) for k, v in perf.items()})
     assert st.converged
-    target = 0.75 * 1500.0  # N m: full-load torque at 1180 rpm from the engine file's curve
-    from engine_model.engine.assembly import full_load_torque
-
     target = 0.75 * full_load_torque(params, SPEED * RPM)
     assert abs(perf["brake_torque_Nm"] - target) < 2e-3 * target
     # over a steady cycle, air in plus fuel equals exhaust out (acceptance 4)
@@ -39,11 +42,11 @@ def test_steady_point_meets_its_load_and_conserves_mass(params):
     assert perf["compressor_out_of_map"] == 0.0 and perf["turbine_out_of_map"] == 0.0
 
 
-def test_short_load_step_transient(params, steady_10):
-    res = run_transient(params, speed_rpm=SPEED, load_initial=0.10, load_profile=lambda t: 0.75,
+def test_short_load_step_transient(params, sim, steady_10):
+    res = sim.transient(speed_rpm=SPEED, load_initial=0.10, load_profile=lambda t: 0.75,
                         cycles=5, steady=steady_10, log=lambda m: None)
     assert res.complete
-    rows = res.cycles
+    rows = cycle_table(res, params)
     assert len(rows) >= 4
     speeds = [r["speed_rpm"] for r in rows]
     assert speeds[0] < SPEED and min(speeds) < SPEED - 10.0  # the speed droops
@@ -62,12 +65,12 @@ def test_short_load_step_transient(params, steady_10):
 
 
 @pytest.mark.slow
-def test_derivative_of_transient_final_speed_wrt_total_inertia(params, steady_10):
+def test_derivative_of_transient_final_speed_wrt_total_inertia(sim, steady_10):
     """About 3 minutes on 2 cores: two cycles of 250 states with forward sensitivities."""
-    from engine_model.simulation.sensitivity import transient_final_speed
-
-    f = transient_final_speed(params, steady_10, "crank.J", speed_rpm=SPEED, load_initial=0.10,
-                              load_final=0.75, cycles=2)
+    # tight tolerances: the central difference below must resolve the derivative
+    tight = sim.with_changes(solver=SolverSettings(rtol=1e-8, atol=1e-10))
+    f = tight.final_speed_derivative(steady_10, "crank.J", speed_rpm=SPEED, load_initial=0.10,
+                                   load_final=0.75, cycles=2)
     J = 15.6
     w, dw = (float(v) for v in f(J))
     h = 0.05
@@ -78,21 +81,21 @@ def test_derivative_of_transient_final_speed_wrt_total_inertia(params, steady_10
 
 
 @pytest.mark.slow
-def test_derivative_of_steady_brake_torque_wrt_chen_flynn_alpha(params):
+def test_derivative_of_steady_brake_torque_wrt_chen_flynn_alpha(params, sim):
     """About 2 minutes on 2 cores.  Through CasADi at the converged steady state, against central differences of the
     steady-state solver itself (re-solved at alpha +- h)."""
-    from engine_model.simulation.sensitivity import steady_brake_torque
-
     fuel = 1.2e-4
-    st = solve_steady(params, SPEED, fuel=fuel)
+    st = sim.steady(SPEED, fuel=fuel)
     alpha = params.value("friction.chen_flynn.alpha")
-    f = steady_brake_torque(params, st, "friction.alpha", speed_rpm=SPEED)
+    tight = sim.with_changes(solver=SolverSettings(rtol=1e-8, atol=1e-10))
+    f = tight.steady_torque_derivative(st, "friction.alpha", speed_rpm=SPEED)
     T, dT = (float(v) for v in f(alpha))
     h = 0.02e5
-    plus = solve_steady(params.override("friction.chen_flynn.alpha", alpha + h), SPEED, fuel=fuel,
-                        x0=st.x0)
-    minus = solve_steady(params.override("friction.chen_flynn.alpha", alpha - h), SPEED,
-                         fuel=fuel, x0=st.x0)
+    def shifted(d):
+        return Simulation(params.override("friction.chen_flynn.alpha", alpha + d))
+
+    plus = shifted(h).steady(SPEED, fuel=fuel, x0=st.x0)
+    minus = shifted(-h).steady(SPEED, fuel=fuel, x0=st.x0)
     fd = (plus.performance["brake_torque_Nm"] - minus.performance["brake_torque_Nm"]) / (2 * h)
     print(f"brake torque {T:.3f} N m (solver {st.performance['brake_torque_Nm']:.3f}); "
           f"dT/dalpha CasADi {dT:.6g}, FD of the steady solver {fd:.6g} N m/Pa")

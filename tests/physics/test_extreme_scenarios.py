@@ -128,19 +128,21 @@ def test_500_cycles_of_steady_running_do_not_drift(tmp_path):
 def test_six_cylinder_balances_in_steady_state_and_short_transient():
     """solve_steady (its last, real-inertia cycle) and 3 cycles of the 10 -> 75 % step."""
     from engine_model.analysis import balances
+    from engine_model.analysis.runs import transient_with_table
     from engine_model.config.scenario import load_scenario
-    from engine_model.simulation.steady import solve_steady
-    from engine_model.simulation.transient import run_transient
+    from engine_model.simulation import Simulation
 
     sc = load_scenario(ROOT / "scenarios" / "load_increase_10_75.toml")
-    steady = solve_steady(sc.parameters, 1180.0, 0.75, keep_trace=True)
+    sim = Simulation.from_scenario(sc)
+    steady = sim.steady(1180.0, 0.75)
     assert steady.converged
-    m, e = balances.worst([steady.balances])
-    print("steady 1180 rpm 75 %:", steady.balances)
+    bal = balances.steady_balances(steady, sc.parameters)
+    m, e = balances.worst([bal])
+    print("steady 1180 rpm 75 %:", bal)
     assert m < MASS and e < ENERGY
-    start = solve_steady(sc.parameters, 1180.0, 0.10)
-    res = run_transient(sc.parameters, speed_rpm=1180.0, load_initial=0.10,
-                        load_profile=sc.load_fraction, cycles=3, steady=start)
+    start = sim.steady(1180.0, 0.10)
+    res = transient_with_table(sim, speed_rpm=1180.0, load_initial=0.10,
+                               load_profile=sc.load_fraction, cycles=3, steady=start)
     assert res.complete and len(res.cycles) == 3
     for row in res.cycles:
         print({k: v for k, v in row.items() if "balance" in k})

@@ -63,6 +63,41 @@ def test_model_choice_not_yet_available_is_refused_clearly(tmp_path):
     assert r.returncode == 2 and "models.fuel_system" in r.stderr and "detailed" in r.stderr
 
 
+def test_misspelt_model_option_names_the_best_match(tmp_path):
+    r = run_cli("run", "scenarios/load_increase_10_75.toml", "--out", str(tmp_path / "o"),
+                "--set", "models.crankshaft=chian")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "models.crankshaft" in r.stderr and "'chian'" in r.stderr
+    assert "did you mean 'chain'" in r.stderr
+
+
+@pytest.mark.parametrize("args, option, value", [
+    (["--speed", "1250", "--load", "-0.5"], "--load", "-0.5"),
+    (["--speed", "1250", "--load", "1.7"], "--load", "1.7"),
+    (["--speed", "600", "--load", "0.5"], "--speed", "600"),
+    (["--speed", "2500", "--load", "0.5"], "--speed", "2500"),
+    (["--speed", "nan", "--load", "0.5"], "--speed", "nan"),
+])
+def test_steady_refuses_a_point_outside_the_range_before_solving(args, option, value):
+    """Refused at once (no cycle is solved: the message comes before any steady-state output)."""
+    r = run_cli("steady", *args)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and "cycle" not in r.stdout
+    assert option in r.stderr and value in r.stderr
+
+
+def test_version_and_params_listing():
+    r = run_cli("--version")
+    assert r.returncode == 0 and r.stdout.startswith("engine-model ")
+    r = run_cli("params", "chen_flynn")
+    assert r.returncode == 0, r.stderr
+    for name in ("friction.chen_flynn.alpha", "friction.chen_flynn.beta",
+                 "friction.chen_flynn.gamma"):
+        assert name in r.stdout
+    assert "Pa" in r.stdout  # units are shown
+    assert "geometry.bore" not in r.stdout  # only what matches
+
+
 @pytest.mark.slow
 def test_main_command_runs_the_10_75_transient(tmp_path):
     """The README's main job, end to end (about 6 minutes): the paper's nominal transient."""

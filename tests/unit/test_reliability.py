@@ -33,19 +33,20 @@ def cli(*args, **kw):
 @pytest.fixture(scope="module")
 def engine():
     """Scenario, a rough steady start of the single-cylinder engine, and a 3-cycle transient."""
+    from engine_model.analysis.runs import transient_with_table
     from engine_model.config.scenario import apply_sets, load_scenario
-    from engine_model.simulation.steady import solve_steady
-    from engine_model.simulation.transient import run_transient
+    from engine_model.simulation import Simulation, SolverSettings
 
     sc = apply_sets(load_scenario(SCENARIO), ["engine.cylinders_active=1"])
-    steady = solve_steady(sc.parameters, 1180.0, 0.1, n_cylinders=1, max_cycles=2)
+    sim = Simulation.from_scenario(sc, SolverSettings(steady_max_cycles=2))
+    steady = sim.steady(1180.0, 0.1)
 
-    def run(cycles=3, profile=sc.load_fraction, **kw):
-        return run_transient(sc.parameters, speed_rpm=1180.0, load_initial=0.1,
-                             load_profile=profile, cycles=cycles, n_cylinders=1, steady=steady,
-                             log=lambda msg: None, **kw)
+    def run(cycles=3, profile=sc.load_fraction, solver=None, **kw):
+        s = sim if solver is None else sim.with_changes(solver=solver)
+        return transient_with_table(s, speed_rpm=1180.0, load_initial=0.1, load_profile=profile,
+                                    cycles=cycles, steady=steady, log=lambda msg: None, **kw)
 
-    return {"scenario": sc, "steady": steady, "run": run, "base": run()}
+    return {"scenario": sc, "sim": sim, "steady": steady, "run": run, "base": run()}
 
 
 def _write_and_read(res, tmp_path):
@@ -55,7 +56,7 @@ def _write_and_read(res, tmp_path):
     from engine_model.output import report
 
     summary = report.summarise(res.cycles, 1180.0, float(res.trace["time"][-1]), res.complete,
-                               res.reason, res.extra.get("failure"))
+                               res.reason, res.failure)
     report.write_json(summary, tmp_path / "summary.json")
     report.write_cycles_csv(res.cycles, tmp_path / "cycles.csv")
     report.write_trace_h5(res, tmp_path / "trace.h5")
@@ -78,7 +79,7 @@ def test_integrator_failure_mid_run_keeps_the_cycles_before_and_says_where(engin
     period = 4 * math.pi / (1180.0 * 2 * math.pi / 60)
     res = engine["run"](cycles=3, profile=lambda t: 0.75 if t < 1.5 * period else math.nan)
     assert not res.complete
-    fail = res.extra["failure"]
+    fail = res.failure
     assert res.reason.startswith("integrator failure in cycle 2 at crank angle")
     assert fail["cycle"] == 2 and 0.0 <= fail["crank_angle_deg"] < 720.0
     # the failure lies where the NaN starts (1.5 cycles at the initial speed), within a piece
@@ -97,6 +98,7 @@ def test_a_chunk_that_fails_whole_is_retried_in_pieces_and_the_run_goes_on(engin
     """Cycle 2's chunk fails once as a whole (the integrator wrapper raises IDAS's error, as
     IDAS does on a convergence failure); the retry in pieces must get through, the run must
     complete, and its cycles and trace must match the uninterrupted run's."""
+    from engine_model.analysis.runs import transient_with_table
     from engine_model.core.simulate import IntegrationError
     from engine_model.simulation import transient as tr
 
@@ -114,13 +116,13 @@ def test_a_chunk_that_fails_whole_is_retried_in_pieces_and_the_run_goes_on(engin
 
     monkeypatch.setattr(tr.Simulator, "run", run)
     sc, messages = engine["scenario"], []
-    res = tr.run_transient(sc.parameters, speed_rpm=1180.0, load_initial=0.1,
-                           load_profile=sc.load_fraction, cycles=3, n_cylinders=1,
-                           steady=engine["steady"], log=messages.append)
+    res = transient_with_table(engine["sim"], speed_rpm=1180.0, load_initial=0.1,
+                               load_profile=sc.load_fraction, cycles=3,
+                               steady=engine["steady"], log=messages.append)
     base = engine["base"]
     assert calls["pieces"] == tr.RETRY_PIECES
     assert any("retrying it in 12 pieces" in m and "IDA_CONV_FAIL" in m for m in messages)
-    assert res.complete and res.reason == "completed" and res.extra.get("failure") is None
+    assert res.complete and res.reason == "completed" and res.failure is None
     assert len(res.cycles) == len(base.cycles) == 3
     t, t0 = np.asarray(res.trace["time"]), np.asarray(base.trace["time"])
     assert t.shape == t0.shape and np.all(np.diff(t) > 0)  # pieces joined without repeats
@@ -154,7 +156,7 @@ def test_balances_close_in_the_transient_and_the_steady_state(engine):
         assert abs(r["energy_balance_cyl1"]) < balances.ENERGY_THRESHOLD, r
         assert abs(r["energy_balance_engine"]) < balances.ENERGY_THRESHOLD, r
         assert r["balance_warnings"] == ""
-    bal = engine["steady"].balances
+    bal = balances.steady_balances(engine["steady"], engine["scenario"].parameters)
     assert abs(bal["mass_balance_gas_path"]) < balances.MASS_THRESHOLD
     assert max(abs(v) for k, v in bal.items() if k.startswith("energy")) < balances.ENERGY_THRESHOLD
 
@@ -167,7 +169,7 @@ def _balances_with(res, change):
     t, phi = tr["time"], tr["crank.phi"]
     spans = [tuple(np.interp([4 * math.pi * (k - 1), 4 * math.pi * k], phi, t))
              for k in range(1, len(res.cycles) + 1)]
-    return balances.cycle_balances(tr.__getitem__, t, res.extra["balance_spec"], spans)
+    return balances.cycle_balances(tr.__getitem__, t, res.balance_spec, spans)
 
 
 def test_balances_fail_when_a_term_is_missing(engine):

@@ -1,0 +1,37 @@
+"""Results written into a hidden staging directory and moved into place only when complete."""
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+
+class Staging:
+    """Write into a temporary directory beside ``out``; move it into place when complete."""
+
+    def __init__(self, out: Path, force: bool):
+        self.out = Path(out)
+        if self.out.exists() and any(self.out.iterdir()) and not force:
+            raise FileExistsError(f"output directory {self.out} exists and is not empty "
+                                  "(use --force to replace it)")
+        self.out.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=self.out.parent))
+
+    def commit(self):
+        if self.out.exists():
+            old = self.out.with_name(f".{self.out.name}.old.{os.getpid()}")
+            self.out.rename(old)
+            self.tmp.rename(self.out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            self.tmp.rename(self.out)
+
+    def abandon(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def kept_message(self):
+        """What an interrupted or failed run left behind, for the user."""
+        if self.out.exists():
+            return f"{self.out} was left as it was (earlier results kept)"
+        return f"nothing was written to {self.out}"

@@ -1,0 +1,51 @@
+"""Solver settings of a simulation, in one place (tolerances, step limits, output step)."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """How the drivers integrate the engine's DAE.
+
+    ``rtol``/``atol``: IDAS's tolerances on the scaled variables (x / nominal);
+    ``max_steps_per_cycle``: IDAS steps allowed per cycle chunk (a run that needs
+    more ends cleanly with its partial results); ``output_step_deg``: crank-angle
+    step of the per-degree trace (720 / step must be a whole number);
+    ``steady_max_cycles`` / ``steady_tol``: cycles allowed for a steady state and
+    the relative cycle-to-cycle change that accepts it.
+    """
+
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    max_steps_per_cycle: int = 20000
+    output_step_deg: float = 1.0
+    steady_max_cycles: int = 40
+    steady_tol: float = 2e-4
+
+    def __post_init__(self):
+        checks = {"rtol": (self.rtol, 0.0, 0.1), "atol": (self.atol, 0.0, 1.0),
+                  "output_step_deg": (self.output_step_deg, 0.0, 90.0),
+                  "steady_tol": (self.steady_tol, 0.0, 0.1)}
+        for key, (val, lo, hi) in checks.items():
+            if not lo < float(val) <= hi:
+                raise ValueError(f"solver setting {key} = {val!r} must lie in ({lo:g}, {hi:g}]")
+        for key in ("max_steps_per_cycle", "steady_max_cycles"):
+            val = getattr(self, key)
+            if isinstance(val, bool) or not isinstance(val, int) or val < 1:
+                raise ValueError(f"solver setting {key} = {val!r} must be a whole number >= 1")
+        n = 720.0 / self.output_step_deg
+        if abs(n - round(n)) > 1e-9:
+            raise ValueError(f"solver setting output_step_deg = {self.output_step_deg!r} deg: "
+                             "720 deg must be a whole number of steps")
+
+    @property
+    def points_per_cycle(self) -> int:
+        """Output points of one 720 deg cycle, both ends included."""
+        return int(round(720.0 / self.output_step_deg)) + 1
+
+    def replace(self, **changes):
+        return replace(self, **changes)
+
+    def as_dict(self):
+        return asdict(self)

@@ -1,0 +1,151 @@
+"""A scenario run from start to end: steady state, transient, analysis, result files.
+
+The one sequence behind ``engine-model run`` (and the tests and studies that
+need a run folder): scenario -> :class:`~engine_model.simulation.Simulation` ->
+steady state -> transient -> per-cycle table and summary -> files, written into
+a staging directory that replaces ``out`` only when complete.
+"""
+from __future__ import annotations
+
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi
+import numpy
+
+from engine_model.analysis import cycles as cycle_analysis
+from engine_model.core.simulate import IntegrationError
+from engine_model.crank.crankshaft import natural_frequencies
+from engine_model.output import writers
+from engine_model.output.plots import plot_cycles
+from engine_model.output.staging import Staging
+from engine_model.output.trace import write_trace
+from engine_model.simulation import Simulation, SolverSettings
+from engine_model.simulation.transient import idas_message
+
+#: speeds below / above which a run ends as stalled / over-speed [rpm]
+STALL_RPM, OVERSPEED_RPM = 300.0, 3000.0
+#: what each entry of ``run.formats`` writes (summary.json and run_info.json are always written:
+#: they record the outcome)
+FORMATS = {"csv": "cycles.csv", "json": "cycles.json", "png": "response.png, fuelling.png"}
+
+
+class StepFailed(RuntimeError):
+    """A step of a run failed outside the input checks; the message names the step."""
+
+
+@dataclass
+class RunOutcome:
+    """What a scenario run produced: the result, its summary and where the files are."""
+
+    result: object
+    summary: dict
+    out: Path
+    complete: bool
+
+
+def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=True,
+                 trace="standard", command=None):
+    """Run ``scenario`` and write its results to ``out``; returns a :class:`RunOutcome`.
+
+    ``trace``: "none" | "standard" | "full" (which per-degree quantities
+    ``trace.h5`` holds).  Ctrl-C removes the staging directory and re-raises
+    KeyboardInterrupt with the message of what was kept; an integrator failure
+    in the steady state or another unexpected error raises :class:`StepFailed`
+    naming the step.  A transient that ends early still writes its results.
+    """
+    sim = Simulation.from_scenario(scenario, solver or SolverSettings())
+    stage = Staging(Path(out), force)
+    started = time.perf_counter()
+    started_utc = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    step = "the initial steady state"
+    run = scenario.run
+    try:
+        try:
+            steady = sim.steady(run.initial_speed_rpm, run.initial_load_fraction, log=log)
+            if not steady.converged and log:
+                log(f"engine-model: warning: the initial steady state did not converge in "
+                    f"{steady.cycles} cycles; the run starts from its last cycle")
+            step = "the transient"
+            res = sim.transient(speed_rpm=run.initial_speed_rpm,
+                                load_initial=run.initial_load_fraction,
+                                load_profile=scenario.load_fraction, cycles=run.cycles,
+                                steady=steady, log=None if progress else log,
+                                stall_rpm=STALL_RPM, overspeed_rpm=OVERSPEED_RPM, trace=trace)
+        except IntegrationError as err:
+            raise StepFailed(f"{step} of {scenario.origin} could not be integrated "
+                             f"(IDAS: {idas_message(err)})") from err
+        step = "writing the results"
+        res.cycles = cycle_analysis.cycle_table(res, sim.parameters)[:run.cycles]
+        summary = _summary(scenario, sim, res)
+        for w in summary["warnings"]:
+            if log:
+                log(f"engine-model: warning: {w}")
+        _write(stage.tmp, scenario, res, summary)
+        writers.write_json(_run_info(command, started, started_utc, res),
+                           stage.tmp / "run_info.json")
+        stage.commit()
+    except KeyboardInterrupt:
+        stage.abandon()
+        raise KeyboardInterrupt(f"interrupted; {stage.kept_message()}; the unfinished run in "
+                                f"{stage.tmp} was removed") from None
+    except BaseException as err:
+        stage.abandon()
+        if isinstance(err, Exception) and not isinstance(err, (ValueError, KeyError, OSError,
+                                                               StepFailed)):
+            text = str(err).strip().splitlines()
+            raise StepFailed(f"{step} of {scenario.origin} failed: {type(err).__name__}"
+                             f"{': ' + text[-1] if text else ''} (--debug shows the traceback)"
+                             ) from err
+        raise
+    return RunOutcome(res, summary, Path(out), res.complete)
+
+
+def _summary(scenario, sim, res):
+    run = scenario.run
+    engine_time = float(res.trace["time"][-1]) if res.trace else 0.0
+    summary = cycle_analysis.summarise(res.cycles, run.initial_speed_rpm, engine_time,
+                                       res.complete, res.reason, res.failure)
+    summary["scenario"] = str(scenario.origin)
+    summary["sets"] = list(scenario.sets)
+    summary["models"] = sim.options.as_dict()
+    summary["steady_initial"] = {k: round(float(v), 6) for k, v in
+                                 res.initial.performance.items()}
+    summary["steady_initial_converged"] = bool(res.initial.converged)
+    # the configured shaft's torsional natural frequencies (none for the rigid one)
+    summary["crankshaft"] = sim.options.crankshaft
+    summary["torsional_natural_frequencies_Hz"] = [
+        round(f, 6) for f in natural_frequencies(sim.parameters, sim.options.crankshaft,
+                                                 n_cylinders=sim.options.cylinders_active)]
+    if not res.initial.converged:
+        summary["warnings"].insert(0, f"initial steady state not converged in "
+                                      f"{res.initial.cycles} cycles")
+    return summary
+
+
+def _write(folder, scenario, res, summary):
+    formats = set(scenario.run.formats)
+    writers.write_json(summary, folder / "summary.json")
+    if "csv" in formats:
+        writers.write_cycles_csv(res.cycles, folder / "cycles.csv")
+    if "json" in formats:
+        writers.write_json(res.cycles, folder / "cycles.json")
+    if res.trace:
+        write_trace(res, folder / "trace.h5")
+    if "png" in formats:
+        plot_cycles(res.cycles, folder, title=scenario.description)
+
+
+def _run_info(command, started, started_utc, res):
+    """Wall time, dates and versions of a run (run_info.json; not part of summary.json)."""
+    return {"started_utc": started_utc,
+            "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "wall_time_s": round(time.perf_counter() - started, 3),
+            "transient_wall_time_s": round(float(res.wall_time_s), 3),
+            "steady_wall_time_s": round(float(res.initial.wall_time_s), 3),
+            "command": list(command) if command else ["engine-model", *sys.argv[1:]],
+            "python": platform.python_version(), "casadi": casadi.__version__,
+            "numpy": numpy.__version__}

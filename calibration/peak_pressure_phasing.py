@@ -53,7 +53,7 @@ from engine_model.analysis.cylinder_figures import cycle_figures  # noqa: E402
 from engine_model.core.flatten import flatten  # noqa: E402
 from engine_model.core.simulate import simulate  # noqa: E402
 from engine_model.engine.test_bed import cycle_period, single_cylinder  # noqa: E402
-from engine_model.parameters.parameter_set import load_parameter_set  # noqa: E402
+from engine_model.parameters import load_parameter_set  # noqa: E402
 
 # speed [rpm], fuel [mg], boost [bar], charge air [K], exhaust [bar], exhaust [K]:
 # six-cylinder results (rounded) - 75 %: last cycle of the 10-75 % step; 100 %: last

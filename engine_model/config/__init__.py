@@ -5,9 +5,10 @@
 * :mod:`~engine_model.parameters.errors`: :class:`ConfigError` (all problems of a file,
   one per line, each naming file, key, value and what is allowed) and
   :class:`ConfigWarning`.
-* :mod:`~engine_model.parameters.parameter_set`: the engine parameter file format
-  (TOML, one inline table per parameter with value, unit, bounds, meaning, grade,
-  source), :func:`load_parameter_set` and :class:`ParameterSet`.
+* :mod:`engine_model.parameters`: the engine parameter file format (TOML, one
+  inline table per parameter with value, unit, bounds, meaning, grade, source,
+  described in :mod:`~engine_model.parameters.loading`), :func:`load_parameter_set`
+  and :class:`ParameterSet`.
 * :mod:`~engine_model.config.scenario`: scenario files (run, load change, model
   choices, engine file, overrides), :func:`load_scenario` and :func:`apply_sets`
   for ``--set path=value``.
@@ -16,10 +17,11 @@ The packaged default engine is ``engine_model/data/engine/default_engine.toml``
 (``load_parameter_set(None)``).
 """
 from engine_model.config.scenario import Scenario, apply_sets, load_scenario
-from engine_model.parameters.errors import ConfigError, ConfigWarning
-from engine_model.parameters.parameter_set import (
+from engine_model.parameters import (
     DEFAULT_ENGINE_FILE,
     REQUIRED_KEYS,
+    ConfigError,
+    ConfigWarning,
     FileParameter,
     ParameterSet,
     load_parameter_set,

@@ -81,14 +81,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from engine_model.parameters.errors import ConfigError, Problems, key_lines, show
-from engine_model.parameters.parameter_set import (
+from engine_model.core.constants import RPM
+from engine_model.parameters import (
     DEFAULT_ENGINE_FILE,
     SCHEMA,
     ParameterSet,
-    _display_name,
     load_parameter_set,
 )
+from engine_model.parameters.errors import ConfigError, Problems, key_lines, show
+from engine_model.parameters.formats import display_name as _display_name
 
 
 class Field(NamedTuple):
@@ -485,8 +486,7 @@ def _build(raw, path, origin, lines, base_dir, sets=(), set_overrides=None, set_
         P.value("engine.cylinders_active", active, "", f"must be between 1 and "
                                                        f"engine.cylinders = {n_cyl}")
     speed = run_got["initial_speed_rpm"]
-    rpm = 2.0 * math.pi / 60.0
-    lo, hi = params.value("engine.speed_min") / rpm, params.value("engine.speed_max") / rpm
+    lo, hi = params.value("engine.speed_min") / RPM, params.value("engine.speed_max") / RPM
     if not lo <= speed <= hi:
         P.warn("run.initial_speed_rpm", f"run.initial_speed_rpm = {show(speed)} is outside the "
                                         f"engine's speed range [{show(lo)}, {show(hi)}] rpm")

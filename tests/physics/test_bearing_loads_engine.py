@@ -37,7 +37,7 @@ FIRING_ORDER = (1, 5, 3, 6, 2, 4)
 def runs():
     import time
 
-    from engine_model.parameters.parameter_set import load_parameter_set
+    from engine_model.parameters import load_parameter_set
     from engine_model.simulation.steady import solve_steady
     from engine_model.simulation.transient import run_transient
 

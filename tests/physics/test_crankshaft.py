@@ -21,7 +21,7 @@ from engine_model.crank.crankshaft import (
     shaft_model,
 )
 from engine_model.engine.assembly import full_load_torque
-from engine_model.parameters.parameter_set import load_parameter_set
+from engine_model.parameters import load_parameter_set
 from engine_model.rotational import TorqueSource
 
 SPEED = 1180.0

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from engine_model.engine.assembly import RPM
-from engine_model.parameters.parameter_set import load_parameter_set
+from engine_model.parameters import load_parameter_set
 from engine_model.simulation.steady import solve_steady
 from engine_model.simulation.transient import run_transient
 

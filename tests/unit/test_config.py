@@ -17,26 +17,24 @@ from hypothesis import strategies as st
 
 from engine_model.config.scenario import apply_sets, load_scenario
 from engine_model.core.parameters import GRADES, Parameter
-from engine_model.cylinder.defaults import CYLINDER_DEFAULTS
-from engine_model.friction.defaults import FRICTION_DEFAULTS
-from engine_model.parameters import units
+from engine_model.parameters import (
+    DEFAULT_ENGINE_FILE,
+    REQUIRED_KEYS,
+    SCHEMA,
+    FileParameter,
+    ParameterSet,
+    load_parameter_set,
+    loads_parameter_set,
+    units,
+)
 from engine_model.parameters.errors import (
     ConfigError,
     ConfigWarning,
     did_you_mean,
     key_lines,
 )
-from engine_model.parameters.parameter_set import (
-    DEFAULT_ENGINE_FILE,
-    FRICTION_NAMES,
-    REQUIRED_KEYS,
-    SCHEMA,
-    FileParameter,
-    ParameterSet,
-    _toml_value,
-    load_parameter_set,
-    loads_parameter_set,
-)
+from engine_model.parameters.formats import toml_value as _toml_value
+from engine_model.parameters.schema import CYLINDER_SPECS, FRICTION_NAMES
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = REPO / "scenarios"
@@ -184,33 +182,13 @@ class TestDefaultEngine:
                 need.add("bounds")
             assert set(leaf) == need, name
 
-    @pytest.mark.parametrize("defaults, mapping", [
-        (CYLINDER_DEFAULTS, {n: n for n in CYLINDER_DEFAULTS}),
-        (FRICTION_DEFAULTS, {m: f for f, m in FRICTION_NAMES.items()}),
-    ])
-    def test_same_values_and_grades_as_the_sub_model_defaults(self, default, defaults, mapping):
-        for module_name, p in defaults.items():
-            q = default[mapping[module_name]]
-            assert q.grade == p.grade and q.unit == p.unit, module_name
-            assert q.value == pytest.approx(p.value, rel=1e-12, abs=0.0), module_name
-            assert q.bounds == pytest.approx(p.bounds, rel=1e-12, abs=0.0), module_name
-            assert q.meaning.startswith(p.meaning), module_name
-
-    def test_same_values_as_the_cylinder_geometry_defaults(self, default):
-        # engine_model.cylinder.geometry is written by another part of the project; where it
-        # exists, its crank-train numbers must be the ones of the engine file
-        geometry = pytest.importorskip("engine_model.cylinder.geometry")
-        for name, p in geometry.GEOMETRY_DEFAULTS.items():
-            assert name in SCHEMA, name
-            q = default[name]
-            assert (q.unit, q.grade) == (p.unit, p.grade), name
-            assert q.value == pytest.approx(p.value, rel=1e-12), name
-
     def test_values_for_the_sub_models(self, default):
         cyl = default.cylinder_values()
-        assert set(cyl) == set(CYLINDER_DEFAULTS)
+        assert set(cyl) == set(CYLINDER_SPECS)
+        assert cyl["combustion.lhv"] == default.value("combustion.lhv")
         fr = default.friction_values()
-        assert set(fr) == set(FRICTION_DEFAULTS)
+        assert set(fr) == set(FRICTION_NAMES.values())
+        assert fr["rings.stribeck.C"] == default.value("friction.rings.stribeck.C")
         assert fr["valves.spring.preload"] == 360.0 and fr["aux.oil_pump.torque"] == 8.0
 
     @pytest.mark.parametrize("name, si, grade", [
@@ -909,9 +887,9 @@ def test_scenario_docstring_example_loads(tmp_path):
 def test_parameter_set_docstring_example_parses():
     import textwrap
 
-    from engine_model.parameters import parameter_set
+    from engine_model.parameters import loading
 
-    block = parameter_set.__doc__.split("is an inline table::\n")[1].split("\nThe dotted name")[0]
+    block = loading.__doc__.split("is an inline table::\n")[1].split("\nThe dotted name")[0]
     data = tomllib.loads(textwrap.dedent(block))
     assert data["geometry"]["bore"]["unit"] == "mm"
     assert data["turbocharger"]["maps"]["compressor"]["unit"] == "file"

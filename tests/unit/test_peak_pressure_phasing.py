@@ -37,7 +37,7 @@ def test_the_100_percent_point_may_peak_15_bar_higher():
 
 
 def test_proportional_duration_scales_with_the_fuel_and_fixed_keeps_the_parameter():
-    from engine_model.parameters.parameter_set import load_parameter_set
+    from engine_model.parameters import load_parameter_set
 
     base = load_parameter_set()
     x = [-14.0, 0.0, math.log10(3e9), 1e4]

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from engine_model.config import ConfigError, ConfigWarning, load_scenario
 from engine_model.config.scenario import FIELDS
-from engine_model.parameters.parameter_set import _toml_value
+from engine_model.parameters.formats import toml_value as _toml_value
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = [REPO / "scenarios" / n for n in ("load_increase_10_75.toml",

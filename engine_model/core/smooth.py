@@ -69,3 +69,49 @@ def reg_root(x, delta):
 def positive_part(x, eps):
     """max(x, 0) smoothed: 0.5 (x + sqrt(x^2 + eps^2))."""
     return 0.5 * (x + ca.sqrt(x * x + eps * eps))
+
+
+# ---------------------------------------------------------------- softplus variants
+# ln(1 + e^x) in the four numerical forms the sub-models use; each form is kept
+# exactly as its sub-model had it, so that results do not change.
+
+def softplus(x):
+    """ln(1 + e^x) for moderate |x| (< 700): C-infinity, ``log1p(exp(x))``.
+
+    Overflows for x above about 709; used on bounded Newton variables (gas
+    equilibrium, :mod:`engine_model.gas.composition`).
+    """
+    return ca.log1p(ca.exp(x))
+
+
+def softplus_wide(x):
+    """ln(1 + e^x) for any x without overflow: max(x, 0) + ln(1 + e^-|x|).
+
+    Exact value and first derivative everywhere (CasADi gives fmax' = 1/2 at the
+    tie; only the AD second derivative is wrong, at x = 0 exactly); the gas
+    equilibrium uses it for floors whose x = 0 points lie outside the range where
+    the equilibrium is switched in.
+    """
+    return ca.fmax(x, 0.0) + ca.log1p(ca.exp(-ca.fabs(x)))
+
+
+def scaled_softplus(x, delta):
+    """delta ln(1 + exp(x / delta)): >= max(x, 0), error delta ln 2 at x = 0 and
+    exponentially small elsewhere.
+
+    ``exp`` overflows for x/delta > 709; callers keep x/delta far below (the
+    valve-train friction, :mod:`engine_model.friction.valve_train`).
+    """
+    return delta * ca.log(1.0 + ca.exp(x / delta))
+
+
+def scaled_softplus_bounded(y, width):
+    """width ln(1 + exp(y / width)) without overflow or branches.
+
+    ln(1 + e^u) = u/2 + ln 2 + ln cosh(u/2), and ln cosh z is evaluated as
+    r - ln 2 + ln(exp(z - r) + exp(-z - r)) with r = sqrt(z^2 + 1) >= |z|
+    (the turbulence length-scale limiter, :mod:`engine_model.cylinder.turbulence`).
+    """
+    z = 0.5 * y / width
+    r = ca.sqrt(z * z + 1.0)
+    return 0.5 * y + width * (r + ca.log(ca.exp(z - r) + ca.exp(-z - r)))

@@ -53,16 +53,19 @@ import math
 
 import casadi as ca
 
+from engine_model.core.constants import RPM
 from engine_model.core.smooth import positive_part, smooth_max
+from engine_model.cylinder.params import packaged as _default
 from engine_model.cylinder.valves import periodic_gate, periodic_offset
+from engine_model.parameters.derived import sauter_mean_diameter as _hiroyasu_kadota
 
 PA_PER_BAR = 1.0e5
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+RPM_PER_RAD_S = 1.0 / RPM  # rpm per rad/s (the same double as 60 / (2 pi))
 _LN2 = math.log(2.0)
 
 #: Default flank width of the injection trapezoid (rad): 1.25 deg CA, i.e. 10-90 %
 #: rise and fall in 2.75 deg CA (pressure build-up and spill of a jerk pump).
-FLANK_WIDTH = math.radians(1.25)
+FLANK_WIDTH = _default("injection.flank_width")
 
 
 # ---------------------------------------------------------------------------
@@ -91,7 +94,8 @@ def _log_sinh(d):
     return d - _LN2 + ca.log1p(-ca.exp(-2.0 * d))
 
 
-def injection_rate(phi, mass, start, duration, flank_width=FLANK_WIDTH, gate_width=0.05):
+def injection_rate(phi, mass, start, duration, flank_width=_default("injection.flank_width"),
+                   gate_width=_default("injection.gate_width")):
     """Fuel injection rate dm_inj/dphi (kg per rad of crank angle): a smooth trapezoid.
 
     ``mass / duration * G * [S((theta + a) / w) - S((theta - a) / w)]`` with
@@ -124,7 +128,8 @@ def injection_rate(phi, mass, start, duration, flank_width=FLANK_WIDTH, gate_wid
     return mass / duration * gate * window
 
 
-def injected_fraction(phi, start, duration, flank_width=FLANK_WIDTH, reset_width=0.05):
+def injected_fraction(phi, start, duration, flank_width=_default("injection.flank_width"),
+                      reset_width=_default("injection.reset_width")):
     """Fraction of this cycle's fuel injected so far (-), closed form, periodic.
 
     The integral of the trapezoid of :func:`injection_rate`: with
@@ -146,7 +151,8 @@ def injected_fraction(phi, start, duration, flank_width=FLANK_WIDTH, reset_width
     return periodic_gate(phi, centre, reset_width) * cumulative / duration
 
 
-def injected_mass(phi, mass, start, duration, flank_width=FLANK_WIDTH, reset_width=0.05):
+def injected_mass(phi, mass, start, duration, flank_width=_default("injection.flank_width"),
+                  reset_width=_default("injection.reset_width")):
     """m_i (kg): ``mass * injected_fraction(...)``; see :func:`injected_fraction`."""
     return mass * injected_fraction(phi, start, duration, flank_width, reset_width)
 
@@ -160,25 +166,14 @@ def fuel_volume_per_stroke(mass, fuel_density):
     return mass / fuel_density
 
 
-def sauter_mean_diameter(delta_p, rho_air, fuel_volume, delta_p_floor=1.0e6,
-                         volume_floor=1.0e-9):
-    """Hiroyasu-Kadota Sauter mean diameter (m) for hole nozzles.
-
-    SMD[um] = 25.1 dp[MPa]^-0.135 rho_air[kg/m^3]^0.121 V_f[mm^3/stroke]^0.131
-    (Hiroyasu & Kadota 1974, as given in engine-data.md section 5 [L]).  Inputs
-    are SI: ``delta_p`` (Pa) the injection pressure drop, ``rho_air`` (kg/m^3)
-    the charge density, ``fuel_volume`` (m^3) the volume injected per stroke.
-    Smooth floors (1 MPa, 1 mm^3) keep it finite when the pump delivers nothing
-    (motoring); they are guards, far below the correlation's fitted range.
-
-    Only ratios of SMD enter the model (:func:`preparation_constant`), so the
-    leading constant cancels; other reproductions of the correlation quote a
-    different one.
-    """
-    dp_mpa = smooth_max(delta_p, delta_p_floor, 0.1 * delta_p_floor) / 1.0e6
-    v_mm3 = smooth_max(fuel_volume, volume_floor, 0.1 * volume_floor) * 1.0e9
-    smd_um = 25.1 * dp_mpa ** -0.135 * rho_air ** 0.121 * v_mm3 ** 0.131
-    return smd_um * 1.0e-6
+def sauter_mean_diameter(delta_p, rho_air, fuel_volume,
+                         delta_p_floor=_default("injection.delta_p_floor"),
+                         volume_floor=_default("injection.volume_floor")):
+    """Hiroyasu-Kadota Sauter mean diameter (m) for hole nozzles: see
+    :func:`engine_model.parameters.derived.sauter_mean_diameter`, which also computes
+    the reference ``injection.smd_ref`` on loading (floors default to the packaged
+    ``injection.delta_p_floor`` and ``injection.volume_floor``)."""
+    return _hiroyasu_kadota(delta_p, rho_air, fuel_volume, delta_p_floor, volume_floor)
 
 
 def preparation_constant(k_ref, smd, smd_ref):
@@ -190,7 +185,8 @@ def preparation_constant(k_ref, smd, smd_ref):
     return k_ref * (smd_ref / smd) ** 2.5
 
 
-def activation_temperature(phi_eq, act0, phi_ref=1.0, exponent=0.0, phi_floor=0.01):
+def activation_temperature(phi_eq, act0, phi_ref=1.0, exponent=0.0,
+                           phi_floor=_default("combustion.phi_floor")):
     """Eq. 1: act = act0 (Phi / Phi0)^c (K), with the printed "Delta Phi" read as Phi.
 
     ``phi_eq`` is the cycle's overall fuel-air equivalence ratio.  With the
@@ -218,7 +214,9 @@ def reg_power(y, exponent, delta):
     return y * (y * y + delta * delta) ** (0.5 * (exponent - 1.0))
 
 
-def preparation_rate(m_i, m_u, p_o2, K, x=0.5, m=0.4, mass_delta=1.0e-9, p_delta=100.0):
+def preparation_rate(m_i, m_u, p_o2, K, x=_default("combustion.x"), m=_default("combustion.m"),
+                     mass_delta=_default("combustion.mass_delta"),
+                     p_delta=_default("combustion.p_delta")):
     """Whitehouse-Way preparation rate P = K m_i^(1-x) m_u^x p_O2^m (kg/rad).
 
     ``m_i``, ``m_u`` in kg, ``p_o2`` in Pa (converted to bar here), ``K`` in
@@ -231,8 +229,10 @@ def preparation_rate(m_i, m_u, p_o2, K, x=0.5, m=0.4, mass_delta=1.0e-9, p_delta
             * reg_power(p_bar, m, p_delta / PA_PER_BAR))
 
 
-def preparation_rate_per_time(m_i, m_u, p_o2, omega, K, x=0.5, m=0.4, mass_delta=1.0e-9,
-                              p_delta=100.0):
+def preparation_rate_per_time(m_i, m_u, p_o2, omega, K, x=_default("combustion.x"),
+                              m=_default("combustion.m"),
+                              mass_delta=_default("combustion.mass_delta"),
+                              p_delta=_default("combustion.p_delta")):
     """dm_p/dt = omega P (kg/s); omega in rad/s."""
     return omega * preparation_rate(m_i, m_u, p_o2, K, x, m, mass_delta, p_delta)
 
@@ -243,7 +243,8 @@ def _arrhenius(p_o2, temperature, act):
     return p_o2 / PA_PER_BAR / ca.sqrt(t_safe) * ca.exp(-act / t_safe)
 
 
-def reaction_rate(m_r, p_o2, temperature, omega, K_prime, act, omega_floor=1.0):
+def reaction_rate(m_r, p_o2, temperature, omega, K_prime, act,
+                  omega_floor=_default("combustion.omega_floor")):
     """Whitehouse-Way reaction rate R = K' p_O2 / (N sqrt(T)) exp(-act/T) m_r (kg/rad).
 
     ``m_r`` is the prepared-but-unburnt fuel (kg), the integral of (P - R) in

@@ -43,6 +43,7 @@ import math
 import casadi as ca
 
 from engine_model.core.smooth import smooth_max
+from engine_model.cylinder.params import packaged as _default
 
 # --- geometry and characteristic speed ---
 
@@ -81,7 +82,10 @@ def reynolds_number(rho, u_char, bore, mu):
 
 
 def annand_flux_coefficients(t_gas, t_wall, rho, u_char, omega, bore, k_gas, mu,
-                             a=0.5, a_prime=0.2, b=0.7, c=3.27e-8, omega_floor=1.0):
+                             a=_default("heat_transfer.a"),
+                             a_prime=_default("heat_transfer.a_prime"),
+                             b=_default("heat_transfer.b"), c=_default("heat_transfer.c"),
+                             omega_floor=_default("heat_transfer.omega_floor")):
     """(q0, q1) with q = q0 + q1 dT_g/dt the Eq. 2 heat flux (W/m^2, q1 in J/(m^2 K)).
 
     q0 = (k_g/D) Re^b a (T_g - T_w) + c (T_g^4 - T_w^4),  q1 = (k_g/D) Re^b a'/omega.
@@ -96,7 +100,9 @@ def annand_flux_coefficients(t_gas, t_wall, rho, u_char, omega, bore, k_gas, mu,
 
 
 def annand_heat_flux(t_gas, t_wall, dtgas_dt, rho, u_char, omega, bore, k_gas, mu,
-                     a=0.5, a_prime=0.2, b=0.7, c=3.27e-8, omega_floor=1.0):
+                     a=_default("heat_transfer.a"), a_prime=_default("heat_transfer.a_prime"),
+                     b=_default("heat_transfer.b"), c=_default("heat_transfer.c"),
+                     omega_floor=_default("heat_transfer.omega_floor")):
     """Eq. 2 heat flux from gas to one surface (W/m^2), given that surface's temperature.
 
     ``t_gas``, ``t_wall`` (K), ``dtgas_dt`` (K/s), ``rho`` (kg/m^3), ``u_char``
@@ -109,14 +115,18 @@ def annand_heat_flux(t_gas, t_wall, dtgas_dt, rho, u_char, omega, bore, k_gas, m
 
 
 def annand_heat_flux_steady(t_gas, t_wall, rho, u_char, bore, k_gas, mu,
-                            a=0.5, b=0.7, c=3.27e-8):
+                            a=_default("heat_transfer.a"), b=_default("heat_transfer.b"),
+                            c=_default("heat_transfer.c")):
     """Eq. 2 with a' = 0 (Annand 1963): no dT_g/dt, no loop to manage (W/m^2)."""
     re = reynolds_number(rho, u_char, bore, mu)
     return k_gas / bore * re ** b * a * (t_gas - t_wall) + c * (t_gas ** 4 - t_wall ** 4)
 
 
 def annand_heat_rate(t_gas, wall_temperatures, areas, dtgas_dt, rho, u_char, omega, bore,
-                     k_gas, mu, a=0.5, a_prime=0.2, b=0.7, c=3.27e-8, omega_floor=1.0):
+                     k_gas, mu, a=_default("heat_transfer.a"),
+                     a_prime=_default("heat_transfer.a_prime"), b=_default("heat_transfer.b"),
+                     c=_default("heat_transfer.c"),
+                     omega_floor=_default("heat_transfer.omega_floor")):
     """Total gas-to-wall heat rate dQ_L/dt (W) and the per-surface rates (W).
 
     ``wall_temperatures`` and ``areas`` are matching sequences, e.g.

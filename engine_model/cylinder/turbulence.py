@@ -64,10 +64,18 @@ from __future__ import annotations
 
 import casadi as ca
 
-from engine_model.core.smooth import smooth_abs, smooth_max, smooth_min
+from engine_model.core.smooth import (
+    scaled_softplus_bounded,
+    smooth_abs,
+    smooth_max,
+    smooth_min,
+)
+from engine_model.cylinder.params import packaged as _default
 
 
-def characteristic_length(volume, bore, limit_fraction=0.5, eps=1.0e-4):
+def characteristic_length(volume, bore,
+                          limit_fraction=_default("turbulence.length_limit_fraction"),
+                          eps=_default("turbulence.length_smoothing")):
     """Integral length scale L (m): instantaneous chamber height V / (pi D^2/4), at most D/2.
 
     The smooth minimum (band ``eps`` in m) follows the usual 0-D choice of
@@ -91,31 +99,23 @@ def jet_speed(mdot, rho, area_eff, mdot_eps=1.0e-6, area_floor=1.0e-7):
     return smooth_abs(mdot, mdot_eps) / (rho * area)
 
 
-def production_rate(K, k, length, C_beta=0.5):
+def production_rate(K, k, length, C_beta=_default("turbulence.C_beta")):
     """P = C_beta K sqrt(k) / L (m^2/s^3): mean-flow energy cascading into turbulence."""
     return C_beta * K * ca.sqrt(k) / length
-
-
-def _softplus(y, width):
-    """width ln(1 + exp(y/width)) without overflow or branches.
-
-    ln(1 + e^u) = u/2 + ln 2 + ln cosh(u/2), and ln cosh z is evaluated as
-    r - ln 2 + ln(exp(z - r) + exp(-z - r)) with r = sqrt(z^2 + 1) >= |z|.
-    """
-    z = 0.5 * y / width
-    r = ca.sqrt(z * z + 1.0)
-    return 0.5 * y + width * (r + ca.log(ca.exp(z - r) + ca.exp(-z - r)))
 
 
 def _limiter_rate(ln_k, ln_eps, length, C_L, width):
     """G / eps (1/s): relaxation of ln eps towards ln(k^1.5 / L) when l = k^1.5/eps > L."""
     excess = 1.5 * ln_k - ca.log(length) - ln_eps  # ln(eps_L / eps) = ln(l / L)
-    return C_L * ca.exp(0.5 * ln_k) / length * _softplus(excess, width)
+    return C_L * ca.exp(0.5 * ln_k) / length * scaled_softplus_bounded(excess, width)
 
 
 def turbulence_rates(K, k, eps, mass, mdot_in, v_jet, length, rho_dot_over_rho,
-                     C_beta=0.5, C1=1.44, C2=1.92, jet_fraction=1.0, C_L=1.0,
-                     limiter_width=0.05):
+                     C_beta=_default("turbulence.C_beta"), C1=_default("turbulence.C1"),
+                     C2=_default("turbulence.C2"),
+                     jet_fraction=_default("turbulence.jet_fraction"),
+                     C_L=_default("turbulence.C_L"),
+                     limiter_width=_default("turbulence.limiter_width")):
     """(dK/dt, dk/dt, deps/dt) in m^2/s^3, m^2/s^3, m^2/s^4 (equations in the module docstring).
 
     ``mass`` (kg), ``mdot_in`` (kg/s, >= 0: the sum of all inflows, both valves,
@@ -130,8 +130,11 @@ def turbulence_rates(K, k, eps, mass, mdot_in, v_jet, length, rho_dot_over_rho,
 
 
 def turbulence_log_rates(K, ln_k, ln_eps, mass, mdot_in, v_jet, length, rho_dot_over_rho,
-                         C_beta=0.5, C1=1.44, C2=1.92, jet_fraction=1.0, C_L=1.0,
-                         limiter_width=0.05):
+                         C_beta=_default("turbulence.C_beta"), C1=_default("turbulence.C1"),
+                         C2=_default("turbulence.C2"),
+                         jet_fraction=_default("turbulence.jet_fraction"),
+                         C_L=_default("turbulence.C_L"),
+                         limiter_width=_default("turbulence.limiter_width")):
     """(dK/dt, d ln k/dt, d ln eps/dt): the model with ln k and ln eps as states.
 
     d ln k/dt = P/k - eps/k + (2/3) rho_dot/rho - mdot_in/m,
@@ -149,7 +152,7 @@ def turbulence_log_rates(K, ln_k, ln_eps, mass, mdot_in, v_jet, length, rho_dot_
     return dK, dlnk, dlneps
 
 
-def decay_solution(t, k0, eps0, C2=1.92):
+def decay_solution(t, k0, eps0, C2=_default("turbulence.C2")):
     """Analytic decay of isotropic turbulence (no production, inflow or compression): (k, eps).
 
     k = k0 (1 + t/tau)^(-n), eps = eps0 (1 + t/tau)^(-n-1), n = 1/(C2 - 1), tau = n k0/eps0.

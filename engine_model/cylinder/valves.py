@@ -43,15 +43,16 @@ from functools import lru_cache
 
 import casadi as ca
 
+from engine_model.core.constants import CYCLE_ANGLE
 from engine_model.core.smooth import logistic_step, positive_part
+from engine_model.cylinder.params import packaged as _default
 
-CYCLE = 4.0 * math.pi
+CYCLE = CYCLE_ANGLE
 """Length of one four-stroke cycle in crank angle (rad)."""
 
 FIRING_TDC = 0.0
 """Crank angle of firing TDC in this package's convention (rad, mod 4 pi)."""
 
-DEG = math.pi / 180.0
 
 
 # ---------------------------------------------------------------------------
@@ -129,7 +130,8 @@ def event_angles(ivo_btdc, ivc_abdc, evo_bbdc, evc_atdc, firing_tdc=FIRING_TDC):
 # Lift profile
 # ---------------------------------------------------------------------------
 
-def valve_lift(phi, opens, closes, max_lift, beta=1.5, edge=0.1):
+def valve_lift(phi, opens, closes, max_lift, beta=_default("valves.profile.beta"),
+               edge=_default("valves.profile.edge")):
     """Valve lift (m) at crank angle ``phi``: a C-infinity periodic cam-like bump.
 
     ``L = L_max exp(beta / q0 - beta / q)``, ``q = positive_part(1 - s, edge)``,
@@ -182,7 +184,8 @@ def _call(fn, args):
     return tuple(out) if isinstance(out, (tuple, list)) else (out,)
 
 
-def valve_lift_derivatives(phi, opens, closes, max_lift, beta=1.5, edge=0.1):
+def valve_lift_derivatives(phi, opens, closes, max_lift, beta=_default("valves.profile.beta"),
+                           edge=_default("valves.profile.edge")):
     """``(L, dL/dphi, d2L/dphi2)`` in m, m/rad, m/rad^2 (for the cam force of paper Eq. 22-25)."""
     return _call(_lift_derivative_function(), (phi, opens, closes, max_lift, beta, edge))
 
@@ -201,7 +204,8 @@ def port_area(port_diameter, stem_diameter):
     return 0.25 * math.pi * (port_diameter * port_diameter - stem_diameter * stem_diameter)
 
 
-def geometric_flow_area(lift, valve_diameter, port_diameter, stem_diameter, sharpness=6):
+def geometric_flow_area(lift, valve_diameter, port_diameter, stem_diameter,
+                        sharpness=_default("valves.area.sharpness")):
     """Curtain area limited by the port area, smoothly (m^2).
 
     ``A = A_c (1 + (A_c / A_p)^n)^(-1/n)`` with n = ``sharpness`` (an even integer):
@@ -216,8 +220,10 @@ def geometric_flow_area(lift, valve_diameter, port_diameter, stem_diameter, shar
     return a_c * (1.0 + ratio ** sharpness) ** (-1.0 / sharpness)
 
 
-def discharge_coefficient(lift, valve_diameter, cd_low=0.70, cd_high=0.60,
-                          ld_transition=0.15, ld_width=0.04):
+def discharge_coefficient(lift, valve_diameter, cd_low=_default("valves.cd.low_lift"),
+                          cd_high=_default("valves.cd.high_lift"),
+                          ld_transition=_default("valves.cd.ld_transition"),
+                          ld_width=_default("valves.cd.ld_width")):
     """Discharge coefficient vs L/d_v, referred to :func:`geometric_flow_area` (-).
 
     A smooth switch between two regimes of poppet-valve flow (Heywood 1988,
@@ -232,15 +238,19 @@ def discharge_coefficient(lift, valve_diameter, cd_low=0.70, cd_high=0.60,
 
 
 def effective_flow_area(lift, valve_diameter, port_diameter, stem_diameter,
-                        cd_low=0.70, cd_high=0.60, ld_transition=0.15, ld_width=0.04,
-                        sharpness=6):
+                        cd_low=_default("valves.cd.low_lift"),
+                        cd_high=_default("valves.cd.high_lift"),
+                        ld_transition=_default("valves.cd.ld_transition"),
+                        ld_width=_default("valves.cd.ld_width"),
+                        sharpness=_default("valves.area.sharpness")):
     """A_eff = Cd(L/d) x geometric area (m^2), the area the lead's compressible-flow element uses."""
     cd = discharge_coefficient(lift, valve_diameter, cd_low, cd_high, ld_transition, ld_width)
     return cd * geometric_flow_area(lift, valve_diameter, port_diameter, stem_diameter, sharpness)
 
 
 def valve_effective_area(phi, opens, closes, max_lift, valve_diameter, port_diameter,
-                         stem_diameter, beta=1.5, edge=0.1, **cd_kwargs):
+                         stem_diameter, beta=_default("valves.profile.beta"),
+                         edge=_default("valves.profile.edge"), **cd_kwargs):
     """A_eff(phi) (m^2): lift profile composed with the effective flow area."""
     lift = valve_lift(phi, opens, closes, max_lift, beta, edge)
     return effective_flow_area(lift, valve_diameter, port_diameter, stem_diameter, **cd_kwargs)

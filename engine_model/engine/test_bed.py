@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from engine_model.core.component import Model
+from engine_model.core.constants import RPM
 from engine_model.core.signals import Constant
 from engine_model.crank import kinematics as kin
 from engine_model.cylinder.cylinder import WALLS, Cylinder
@@ -20,8 +21,6 @@ from engine_model.cylinder.valve import Valve
 from engine_model.gas.boundary import GasBoundary
 from engine_model.gas.medium import DieselGas
 from engine_model.rotational import ConstantSpeed
-
-RPM = 2.0 * math.pi / 60.0
 
 
 def wall_areas(params=None):

@@ -24,17 +24,16 @@ import math
 import casadi as ca
 
 from engine_model.core.smooth import logistic_step, smooth_sign
+from engine_model.friction.params import packaged
 
-RPM = 2.0 * math.pi / 60.0
-
-WATER_PUMP_TORQUE = 22.0            # N m at the reference speed (D)
-WATER_PUMP_SPEED = 1500.0 * RPM     # rad/s (D)
-OIL_PUMP_TORQUE = 8.0               # N m (D)
-FUEL_PUMP_TORQUE = 2.0              # N m (D)
-INJECTION_TORQUE = 16.0             # N m (D)
-INJECTION_DURATION = math.radians(12.0)   # (D)
-INJECTION_EDGE = math.radians(1.0)        # rise/fall width (D)
-OMEGA_EPS = 1.0                     # rad/s
+WATER_PUMP_TORQUE = packaged("aux.water_pump.torque")  # N m at the reference speed (D)
+WATER_PUMP_SPEED = packaged("aux.water_pump.speed")  # rad/s (D)
+OIL_PUMP_TORQUE = packaged("aux.oil_pump.torque")  # N m (D)
+FUEL_PUMP_TORQUE = packaged("aux.fuel_pump.torque")  # N m (D)
+INJECTION_TORQUE = packaged("aux.injection.torque")  # N m (D)
+INJECTION_DURATION = packaged("aux.injection.duration")  # (D)
+INJECTION_EDGE = packaged("aux.injection.edge")  # rise/fall width (D)
+OMEGA_EPS = packaged("aux.omega_smoothing")  # rad/s
 
 
 def water_pump_torque(omega, tau_ref=WATER_PUMP_TORQUE, omega_ref=WATER_PUMP_SPEED,

@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import math
 
-ALPHA = 0.111e5      # Pa
-BETA = 0.004         # -
-GAMMA = 0.1136e5     # Pa s/m
+from engine_model.friction.params import packaged
+
+ALPHA = packaged("chen_flynn.alpha")  # Pa
+BETA = packaged("chen_flynn.beta")  # -
+GAMMA = packaged("chen_flynn.gamma")  # Pa s/m
 
 
 def mean_piston_speed(omega, stroke):

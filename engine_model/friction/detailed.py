@@ -65,11 +65,11 @@ Every constant is a declared parameter with unit, bounds, meaning, grade and
 source, under its dotted name with dots as underscores
 (``rings.stribeck.f0`` -> ``friction.rings_stribeck_f0``).  Values come from
 ``params`` (a mapping dotted name -> :class:`Parameter` or number; an engine
-:class:`~engine_model.parameters.parameter_set.ParameterSet` works, its friction
-keys being found under their ``friction.*`` file names) or the defaults:
-``friction.defaults.FRICTION_DEFAULTS`` for the friction constants,
-``cylinder.params.DEFAULTS`` for the geometry, masses, crankcase pressure,
-valve events and injection timing shared with the cylinder.
+:class:`~engine_model.parameters.ParameterSet` works, its friction
+keys being found under their ``friction.*`` file names) or the packaged engine
+file (:func:`engine_model.parameters.default_parameter_set`), for the friction
+constants and for the geometry, masses, crankcase pressure, valve events and
+injection timing shared with the cylinder.
 
 Not declared, on purpose (they do not enter this component):
 ``geometry.stroke`` and ``geometry.swept_volume`` (derived; used by the cycle
@@ -97,10 +97,11 @@ from engine_model.crank import bearing_loads as bl
 from engine_model.crank import connecting_rod as rod
 from engine_model.crank import kinematics as kin
 from engine_model.cylinder.valves import valve_lift_derivatives
-from engine_model.friction import defaults as _fd
 from engine_model.friction import piston_skirt, total
+from engine_model.friction.params import FILE_NAMES
+from engine_model.parameters import default_parameter_set
 
-#: FRICTION_DEFAULTS entries declared on the component (module names).
+#: Friction constants declared on the component (sub-model names).
 FRICTION_PARAMETERS = (
     "geometry.bore", "geometry.crank_radius",
     "oil.vogel.C", "oil.vogel.theta1", "oil.vogel.theta2",
@@ -126,13 +127,13 @@ FRICTION_PARAMETERS = (
     "aux.injection.edge", "aux.omega_smoothing",
 )
 
-#: FRICTION_DEFAULTS entries deliberately not declared (see the module docstring).
+#: Friction constants deliberately not declared (see the module docstring).
 NOT_DECLARED = ("geometry.stroke", "geometry.swept_volume", "rings.active_length",
                 "oil.temperature", "valves.per_cylinder", "valves.max_lift",
                 "aux.injection.start", "chen_flynn.alpha", "chen_flynn.beta",
                 "chen_flynn.gamma")
 
-#: Cylinder-model parameters (cylinder.params.DEFAULTS) the friction shares.
+#: Cylinder-model parameters the friction shares.
 CYLINDER_PARAMETERS = (
     "geometry.rod_length", "masses.piston", "masses.rod", "masses.rod_reciprocating",
     "masses.crank_unbalance", "ambient.crankcase_pressure",
@@ -148,13 +149,6 @@ _T_OIL_GRADES = {363.15: ("P", "paper Appendix B: mean oil temperature 90 degC")
 def local_name(dotted: str) -> str:
     """Parameter name on the component: dots become underscores."""
     return dotted.replace(".", "_")
-
-
-def _file_names():
-    # engine-file name of each friction constant (rings.* -> friction.rings.*)
-    from engine_model.parameters.parameter_set import FRICTION_NAMES
-
-    return {mod: f for f, mod in FRICTION_NAMES.items()}
 
 
 def _lookup(params, name, default: Parameter, file_name=None) -> Parameter:
@@ -185,27 +179,25 @@ class CylinderFriction(Component):
                  shared_auxiliaries_share=1.0 / 6.0, bearing_load_smoothing=1.0):
         super().__init__(name)
         self.p = {}
-        file_names = _file_names() if params is not None else {}
+        packaged = default_parameter_set()
         for dotted in FRICTION_PARAMETERS:
-            par = _lookup(params, dotted, _fd.FRICTION_DEFAULTS[dotted], file_names.get(dotted))
+            par = _lookup(params, dotted, packaged[FILE_NAMES[dotted]], FILE_NAMES[dotted])
             self.parameter(local_name(dotted), par, "")
             self.p[dotted] = local_name(dotted)
-        from engine_model.cylinder.params import DEFAULTS as _cyl
-
         for dotted in CYLINDER_PARAMETERS:
-            par = _lookup(params, dotted, _cyl[dotted])
+            par = _lookup(params, dotted, packaged[dotted])
             self.parameter(local_name(dotted), par, "")
             self.p[dotted] = local_name(dotted)
 
         self.parameter("offset", offset, "rad", (-8 * math.pi, 8 * math.pi),
                        "crankshaft angle of this cylinder's firing TDC", "D", "firing order")
         if T_oil is None:
-            t_par = _lookup(params, "oil.temperature", _fd.FRICTION_DEFAULTS["oil.temperature"],
-                            file_names.get("oil.temperature"))
+            t_par = _lookup(params, "oil.temperature", packaged["friction.oil.temperature"],
+                            "friction.oil.temperature")
             T_oil = t_par.value
         grade, source = _T_OIL_GRADES.get(round(float(T_oil), 6),
                                           ("D", "set by the caller (operating condition)"))
-        self.parameter("T_oil", T_oil, "K", _fd.FRICTION_DEFAULTS["oil.temperature"].bounds,
+        self.parameter("T_oil", T_oil, "K", packaged["friction.oil.temperature"].bounds,
                        "cycle-mean oil temperature (Vogel viscosity, Eq. 12)", grade, source)
         self.parameter("shared_auxiliaries_share", shared_auxiliaries_share, "1", (0.0, 1.0),
                        "fraction of the engine-wide water, oil and feed pumps booked on this "

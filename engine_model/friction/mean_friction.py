@@ -5,9 +5,11 @@ import math
 
 from engine_model.core.component import Component
 from engine_model.core.connectors import Flange, RealInput
+from engine_model.core.constants import DEG
 from engine_model.core.smooth import positive_part, smooth_sign
 from engine_model.cylinder.valves import valve_lift
 from engine_model.friction import chen_flynn
+from engine_model.friction.params import value
 
 
 class MeanFmepFriction(Component):
@@ -39,10 +41,16 @@ class MeanFmepFriction(Component):
     fmep, not its split, so equal cylinders share it equally.
     """
 
-    def __init__(self, name, offsets, swept_volume_total, stroke, alpha=0.111e5, beta=0.004,
-                 gamma=0.1136e5, p0=60e5, k_up=2000.0, k_reset=200.0, k_sample=200.0,
+    def __init__(self, name, offsets, swept_volume_total, stroke, alpha=None, beta=None,
+                 gamma=None, p0=60e5, k_up=2000.0, k_reset=200.0, k_sample=200.0,
                  grade="P", source="paper Appendix B; units engine-data.md section 4",
-                 n_throws=0):
+                 n_throws=0, params=None):
+        """``alpha``, ``beta``, ``gamma`` of Eq. 30 (SI); None takes
+        ``friction.chen_flynn.*`` from the parameter set ``params`` (default: the
+        packaged engine file)."""
+        alpha = value("chen_flynn.alpha", params) if alpha is None else alpha
+        beta = value("chen_flynn.beta", params) if beta is None else beta
+        gamma = value("chen_flynn.gamma", params) if gamma is None else gamma
         super().__init__(name)
         self.n = len(offsets)
         self.n_throws = int(n_throws)
@@ -76,13 +84,12 @@ class MeanFmepFriction(Component):
         self.throws = [self.port(Flange(f"throw{i + 1}")) for i in range(self.n_throws)]
 
     def equations(self, s, eq):
-        deg = math.pi / 180.0
         d_peak, d_held = [], []
         for i, off in enumerate(self.offsets):
             phi = s.crank.phi - off
             p = getattr(s, f"p{i + 1}").value
-            reset = valve_lift(phi, 380 * deg, 560 * deg, 1.0)
-            sample = valve_lift(phi, 200 * deg, 340 * deg, 1.0)
+            reset = valve_lift(phi, 380 * DEG, 560 * DEG, 1.0)
+            sample = valve_lift(phi, 200 * DEG, 340 * DEG, 1.0)
             d_peak.append(s.k_up * positive_part(p - s.peak[i], 1e3)
                           - reset * s.k_reset * (s.peak[i] - p))
             d_held.append(sample * s.k_sample * (s.peak[i] - s.held[i]))

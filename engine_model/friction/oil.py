@@ -20,13 +20,15 @@ from __future__ import annotations
 
 import casadi as ca
 
+from engine_model.friction.params import packaged
+
 #: 0 degC in kelvin: the only Celsius/kelvin conversion of this module.
 KELVIN_OFFSET = 273.15
 
 #: SAE 30 Vogel constants (paper Appendix B), SI: Pa s, K, K.
-SAE30_C = 0.0246e-3
-SAE30_THETA1 = 1432.3
-SAE30_THETA2 = 132.9
+SAE30_C = packaged("oil.vogel.C")
+SAE30_THETA1 = packaged("oil.vogel.theta1")
+SAE30_THETA2 = packaged("oil.vogel.theta2")
 
 
 def vogel_temperature(theta2=SAE30_THETA2):

@@ -10,7 +10,7 @@ the liner film; the force on the piston is its negative), so that the torque of
 Eq. 18, F * u_pist / omega, is a non-negative loss for a forward-running
 engine.  The shaft balance subtracts it.
 
-Smoothing (all widths are parameters, grade D, see ``defaults.py``):
+Smoothing (all widths are parameters, grade D, see ``default_engine.toml``):
 
 * |u_pist| and sign(u_pist) are rounded over ``u_eps`` (0.05 m/s, about
   0.2 deg CA at 1180 rpm around each dead centre), so the force passes through
@@ -33,16 +33,17 @@ from dataclasses import dataclass
 import casadi as ca
 
 from engine_model.core.smooth import logistic_step, smooth_abs, smooth_max, smooth_sign
+from engine_model.friction.params import packaged
 
-#: Paper / data-sheet values used as keyword defaults (see defaults.py for grades).
-STRIBECK_C = 4.8
-STRIBECK_M = 0.5
-STRIBECK_F0 = 0.28
-STRIBECK_S_CR = 1e-5
-STRIBECK_BLEND = 0.03      # blend width as a fraction of s_cr
-U_EPS = 0.05               # m/s, smoothing of |u_pist| and sign(u_pist)
-H_MIN = 0.2e-6             # m, squeeze-film floor of Eq. 15
-H_EPS = 0.05e-6            # m, rounding of that floor
+#: Keyword defaults of the formulas, read from the packaged engine file (values, grades).
+STRIBECK_C = packaged("rings.stribeck.C")
+STRIBECK_M = packaged("rings.stribeck.m")
+STRIBECK_F0 = packaged("rings.stribeck.f0")
+STRIBECK_S_CR = packaged("rings.stribeck.s_cr")
+STRIBECK_BLEND = packaged("rings.stribeck.blend")  # blend width as a fraction of s_cr
+U_EPS = packaged("rings.velocity_smoothing")  # m/s, smoothing of |u_pist| and sign(u_pist)
+H_MIN = packaged("rings.film.h_min")  # m, squeeze-film floor of Eq. 15
+H_EPS = packaged("rings.film.h_smoothing")  # m, rounding of that floor
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,7 @@ def default_ring_pack():
     compression rings 0.17 MPa, oil rings 1.2 MPa; ring 1 sees p_cyl, ring 2
     0.25 p_cyl, ring 3 0.05 p_cyl, the oil rings none.
     """
-    from engine_model.friction.defaults import value
+    from engine_model.friction.params import value
 
     wc = value("rings.compression.width")
     wo = value("rings.oil.width")

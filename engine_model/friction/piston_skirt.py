@@ -20,11 +20,12 @@ from __future__ import annotations
 import casadi as ca
 
 from engine_model.core.smooth import reg_root, smooth_abs
+from engine_model.friction.params import packaged
 
-C_PS = 4.8            # data-sheet default (D), to be calibrated
-L_PS = 0.1525         # m, skirt length (paper Appendix B)
-U_DELTA = 0.05        # m/s
-F_DELTA = 1.0         # N
+C_PS = packaged("skirt.C_ps")  # data-sheet default (D), to be calibrated
+L_PS = packaged("skirt.length")  # m, skirt length (paper Appendix B)
+U_DELTA = packaged("skirt.velocity_smoothing")  # m/s
+F_DELTA = packaged("skirt.force_smoothing")  # N
 
 
 def skirt_friction_coefficient(mu_oil, u_pist, F_thr, C_ps=C_PS, L_ps=L_PS,

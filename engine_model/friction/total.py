@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from engine_model.core.constants import DEG
 from engine_model.friction import (
     auxiliaries,
     bearings,
@@ -29,7 +30,7 @@ from engine_model.friction import (
     piston_skirt,
     valve_train,
 )
-from engine_model.friction import defaults as _defaults
+from engine_model.friction import params as _params
 
 
 def cylinder_friction_torque(tau_pra, tau_b, tau_valve, tau_aux=0.0):
@@ -79,7 +80,7 @@ def fmep_from_degree_trace(tau_per_degree, V_d):
     (trapezoidal rule).
     """
     tau = np.asarray(tau_per_degree, dtype=float)
-    dphi = math.pi / 180.0
+    dphi = DEG
     if tau.shape == (720,):
         return float(np.sum(tau)) * dphi / V_d
     if tau.shape == (721,):
@@ -99,7 +100,7 @@ def cylinder_friction(p_cyl, dx_dphi, omega, F_thr, B_big_end, B_main, valves=()
     cylinder; ``phi`` [rad] the crank angle from this cylinder's firing TDC
     (needed for the injection spike, which is skipped if None);
     ``T_oil`` [K] (default from ``params``); ``params`` overrides of
-    ``defaults.values``; ``y_big_end``/``y_main`` the Eq. 20 algebraic
+    ``friction.params.values`` (sub-model names); ``y_big_end``/``y_main`` the Eq. 20 algebraic
     variables if the DAE carries them (else the explicit solution is used);
     ``phi_injection`` start of injection [rad] (default parameter);
     ``shared_aux_share`` a torque added to tau_aux (e.g. the shared pumps / 6).
@@ -108,7 +109,7 @@ def cylinder_friction(p_cyl, dx_dphi, omega, F_thr, B_big_end, B_main, valves=()
     main, bearings, valve (camshaft side, summed), injection, aux, total (Eq. 26);
     plus mu, ring details and bearing eccentricities.
     """
-    P = _defaults.values(params)
+    P = _params.values(params)
     if T_oil is None:
         T_oil = P["oil.temperature"]
     mu = oil.vogel_viscosity(T_oil, P["oil.vogel.C"], P["oil.vogel.theta1"], P["oil.vogel.theta2"])
@@ -199,7 +200,7 @@ def cylinder_friction(p_cyl, dx_dphi, omega, F_thr, B_big_end, B_main, valves=()
 
 def shared_auxiliary_torque(omega, params=None):
     """Engine-wide Eq. 25 pumps (water, oil, feed) with the default parameters [N m]."""
-    P = _defaults.values(params)
+    P = _params.values(params)
     return auxiliaries.shared_auxiliary_torque(
         omega, P["aux.water_pump.torque"], P["aux.water_pump.speed"], P["aux.oil_pump.torque"],
         P["aux.fuel_pump.torque"], P["aux.omega_smoothing"])

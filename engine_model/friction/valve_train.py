@@ -56,33 +56,31 @@ import math
 
 import casadi as ca
 
-from engine_model.core.smooth import logistic_step, positive_part, smooth_sign
+from engine_model.core.smooth import (
+    logistic_step,
+    positive_part,
+    scaled_softplus,
+    smooth_sign,
+)
+from engine_model.friction.params import packaged
 
-F0 = 360.0            # N, spring preload (P)
-K_S = 25000.0         # N/m, spring stiffness (P)
-LIFT_FACTOR = 0.5     # the printed L_valve / 2 of Eq. 23 (P, as printed)
-ARM_RATIO = 1.0       # (P)
-M_RED = 0.4           # kg, reduced valve-train mass (D)
-L_CAM = 0.033         # m, cam width (P)
-R_BASE = 0.022        # m, cam base-circle radius (D)
-E_STEEL = 210e9       # Pa (D)
-NU_STEEL = 0.3        # (D)
-ALPHA_P = 2e-8        # 1/Pa, pressure-viscosity coefficient (L)
-SIGMA = 0.4e-6        # m, composite roughness (D)
-C_BOUNDARY = 0.11     # Eq. 22a coefficient (P)
-XI_DELTA = 0.02       # width of the xi = 1 join (D)
-RHO_MIN = 3e-3        # m, floor of the cam radius of curvature (D)
-RHO_EPS = 0.5e-3      # m
-U_EPS = 0.01          # m/s, smoothing of |u_e| and sign(u_s)
-F_EPS = 10.0          # N, smoothing of the contact-force floor
-
-
-def _softplus(x, delta):
-    # delta ln(1 + exp(x/delta)): >= max(x, 0), error delta ln 2 at x = 0 and
-    # exponentially small elsewhere.  exp overflows only for x/delta > 709: the
-    # arguments here are 1 - xi <= 1 (delta 0.02) and a cam radius in metres
-    # (delta 0.5 mm), both far from that.
-    return delta * ca.log(1.0 + ca.exp(x / delta))
+F0 = packaged("valves.spring.preload")  # N, spring preload (P)
+K_S = packaged("valves.spring.stiffness")  # N/m, spring stiffness (P)
+LIFT_FACTOR = packaged("valves.spring.lift_factor")  # the printed L_valve / 2 of Eq. 23 (P, as printed)
+ARM_RATIO = packaged("valves.arm_ratio")  # (P)
+M_RED = packaged("valves.reduced_mass")  # kg, reduced valve-train mass (D)
+L_CAM = packaged("valves.cam.width")  # m, cam width (P)
+R_BASE = packaged("valves.cam.base_radius")  # m, cam base-circle radius (D)
+E_STEEL = packaged("valves.material.youngs_modulus")  # Pa (D)
+NU_STEEL = packaged("valves.material.poisson_ratio")  # (D)
+ALPHA_P = packaged("valves.oil.pressure_viscosity")  # 1/Pa, pressure-viscosity coefficient (L)
+SIGMA = packaged("valves.roughness")  # m, composite roughness (D)
+C_BOUNDARY = packaged("valves.boundary_coefficient")  # Eq. 22a coefficient (P)
+XI_DELTA = packaged("valves.xi_blend")  # width of the xi = 1 join (D)
+RHO_MIN = packaged("valves.cam.min_curvature_radius")  # m, floor of the cam curvature radius
+RHO_EPS = packaged("valves.cam.curvature_smoothing")  # m
+U_EPS = packaged("valves.velocity_smoothing")  # m/s, smoothing of |u_e| and sign(u_s)
+F_EPS = packaged("valves.force_smoothing")  # N, smoothing of the contact-force floor
 
 
 def reduced_modulus(E1=E_STEEL, nu1=NU_STEEL, E2=E_STEEL, nu2=NU_STEEL):
@@ -102,7 +100,7 @@ def flat_tappet_kinematics(lift, dlift_dphi, d2lift_dphi2, omega, arm_ratio=ARM_
     s_tt = 4.0 * d2lift_dphi2 / arm_ratio
     omega_cam = 0.5 * omega
     # floor with exponential tails: rho_min + softplus(rho - rho_min)
-    rho = rho_min + _softplus(R_base + s + s_tt - rho_min, rho_eps)
+    rho = rho_min + scaled_softplus(R_base + s + s_tt - rho_min, rho_eps)
     return {
         "s": s,
         "rho": rho,
@@ -153,7 +151,7 @@ def valve_friction_force(F_cam, xi, z, mu_oil, u_s, h_oil, L_cam=L_CAM,
 
     Signed like the sliding velocity u_s (positive, a loss, for forward rotation).
     """
-    boundary = c_boundary * F_cam * _softplus(1.0 - xi, xi_delta) * smooth_sign(u_s, u_eps)
+    boundary = c_boundary * F_cam * scaled_softplus(1.0 - xi, xi_delta) * smooth_sign(u_s, u_eps)
     ehl = 2.0 * z * L_cam * mu_oil * u_s / h_oil
     return boundary + logistic_step(xi - 1.0, xi_delta) * ehl
 

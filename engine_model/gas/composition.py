@@ -53,7 +53,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from engine_model.core.smooth import logistic_step
+from engine_model.core.smooth import logistic_step, softplus, softplus_wide
 from engine_model.gas import thermo
 from engine_model.gas.species_data import (
     FAR_STOICH,
@@ -125,22 +125,6 @@ def _pack(values, numeric):
 
 def _sigmoid(x):
     return logistic_step(x, 2.0)  # 1 / (1 + exp(-x))
-
-
-def _softplus(x):
-    """ln(1 + e^x) for moderate |x| (< 700): C-infinity, used on the Newton variable."""
-    return ca.log1p(ca.exp(x))
-
-
-def _softplus_wide(x):
-    """ln(1 + e^x) for any x without overflow: max(x, 0) + ln(1 + e^-|x|).
-
-    Exact value and first derivative everywhere (CasADi gives fmax' = 1/2 at the
-    tie; only the AD second derivative is wrong, at x = 0 exactly); used only for
-    the floors of the equilibrium solve, whose x = 0 points (Phi = PHI_REALIZABLE,
-    T = 400 K) lie outside the range where the equilibrium is switched in.
-    """
-    return ca.fmax(x, 0.0) + ca.log1p(ca.exp(-ca.fabs(x)))
 
 
 def _split(r, E):
@@ -221,15 +205,15 @@ def _eq_solve(Ce, E, inert, T, p, steps):
     tests/unit/test_composition.py).  Returns (z, E + z, CO2, residual F).
     """
     wW = CO2_LIMIT_WIDTH * Ce
-    W = wW * _softplus_wide((Ce + E) / wW) + CAPACITY_FLOOR * Ce
+    W = wW * softplus_wide((Ce + E) / wW) + CAPACITY_FLOOR * Ce
     ln_qmax = ca.log(Ce) + ca.log(W)
-    T_k = T_KP_FLOOR + T_KP_FLOOR_WIDTH * _softplus_wide((T - T_KP_FLOOR) / T_KP_FLOOR_WIDTH)
+    T_k = T_KP_FLOOR + T_KP_FLOOR_WIDTH * softplus_wide((T - T_KP_FLOOR) / T_KP_FLOOR_WIDTH)
     kappa = 0.5 * ca.log(p / P_REF) - 0.5 * np.log(2.0) - ln_kp_co2(T_k)
 
     def state(theta):
-        ln_q = ln_qmax - _softplus(-theta)
+        ln_q = ln_qmax - softplus(-theta)
         a, b = _split(ca.exp(0.5 * ln_q), E)
-        ln_c = ln_qmax - _softplus(theta) - ca.log(W + a)
+        ln_c = ln_qmax - softplus(theta) - ca.log(W + a)
         c = ca.exp(ln_c)
         n = inert + c + a + 0.5 * b
         F = ca.log(a) + 0.5 * ca.log(b) - ln_c - 0.5 * ca.log(n) + kappa

@@ -100,6 +100,7 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
+from engine_model.core.constants import RPM
 from engine_model.core.smooth import reg_root
 from engine_model.turbo.map_model import MAPS_DIR, P_REF, T_REF
 
@@ -644,7 +645,7 @@ class TurbineResult(NamedTuple):
     torque: object  # N m, delivered to the shaft (power / N_tc, finite at N_tc = 0)
 
 
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+RPM_PER_RAD_S = 1.0 / RPM  # rpm per rad/s (the same double as 60 / (2 pi))
 MDOT_WIDTH = 1e-3  # kg/s, width of the flow-direction rounding of the shaft power
 
 

@@ -31,7 +31,7 @@ from engine_model.core.signals import ExternalInput
 from engine_model.core.simulate import simulate
 from engine_model.engine.test_bed import cycle_period, single_cylinder
 from engine_model.friction import chen_flynn
-from engine_model.friction import defaults as fdefaults
+from engine_model.friction import params as fparams
 from engine_model.friction.detailed import (
     FRICTION_PARAMETERS,
     NOT_DECLARED,
@@ -380,11 +380,11 @@ def test_smooth_over_the_whole_cycle(bench):
 
 def test_every_friction_constant_is_a_declared_graded_parameter(bench):
     dae, _ = bench
-    assert set(FRICTION_PARAMETERS) | set(NOT_DECLARED) == set(fdefaults.FRICTION_DEFAULTS)
+    assert set(FRICTION_PARAMETERS) | set(NOT_DECLARED) == set(fparams.FILE_NAMES)
     assert not set(FRICTION_PARAMETERS) & set(NOT_DECLARED)
     for dotted in FRICTION_PARAMETERS:
         par = dae.parameters["friction." + local_name(dotted)]
-        ref = fdefaults.FRICTION_DEFAULTS[dotted]
+        ref = fparams.parameter(dotted)  # the packaged engine file's entry
         assert (par.value, par.unit, par.bounds, par.grade, par.meaning) == \
             (ref.value, ref.unit, ref.bounds, ref.grade, ref.meaning), dotted
     t_oil = dae.parameters["friction.T_oil"]
@@ -398,7 +398,7 @@ def test_parameters_come_from_a_mapping_or_the_engine_file():
     fr = CylinderFriction("f", params={"rings.stribeck.f0": 0.2, "masses.piston": 4.0})
     assert fr.parameters["rings_stribeck_f0"].value == 0.2
     assert fr.parameters["masses_piston"].value == 4.0
-    from engine_model.parameters.parameter_set import load_parameter_set
+    from engine_model.parameters import load_parameter_set
 
     ps = load_parameter_set()
     fr = CylinderFriction("f", params=ps, T_oil=None)

@@ -17,8 +17,8 @@ from scipy.optimize import brentq
 
 from engine_model.cylinder import (
     combustion,
-    defaults,
     heat_transfer,
+    params,
     turbulence,
     valves,
     wall,
@@ -26,7 +26,7 @@ from engine_model.cylinder import (
 
 DEG = math.pi / 180.0
 CYCLE = 4.0 * math.pi
-P = defaults.value
+P = params.value
 
 
 # ------------------------------------------------------------------------------- wall ----
@@ -439,17 +439,22 @@ def test_characteristic_speed():
 # -------------------------------------------------------------------------- defaults ----
 
 def test_defaults_are_valid_parameters():
-    assert len(defaults.CYLINDER_DEFAULTS) > 60
-    for name, p in defaults.CYLINDER_DEFAULTS.items():
+    # the cylinder's defaults are the packaged engine file's entries
+    vals = params.values()
+    assert len(vals) > 60
+    for name in vals:
+        p = params.lookup(None, name)
         assert p.name == name and p.meaning and p.source and p.unit
         assert p.grade in ("P", "L", "D", "derived")
     with pytest.raises(KeyError):
-        defaults.values({"combustion.nonexistent": 1.0})
+        params.values({"combustion.nonexistent": 1.0})
     with pytest.raises(ValueError):
-        defaults.values({"combustion.x": 2.0})
+        params.values({"combustion.x": 2.0})
 
 
-def test_keyword_defaults_match_parameter_table():
+def test_keyword_defaults_read_the_right_keys():
+    # the formulas' keyword defaults are read from the packaged file; this checks that
+    # each argument reads its own key (a swapped or mistyped name shows here)
     def kw(fn, name):
         return inspect.signature(fn).parameters[name].default
 

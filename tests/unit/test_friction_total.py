@@ -9,13 +9,14 @@ from engine_model.friction import (
     auxiliaries,
     bearings,
     chen_flynn,
-    defaults,
     oil,
     piston_rings,
     piston_skirt,
     total,
     valve_train,
 )
+from engine_model.friction import params as defaults
+from engine_model.parameters import default_parameter_set
 
 V_D = math.pi / 4 * 0.14**2 * 0.18
 
@@ -41,9 +42,12 @@ def test_fmep_of_constant_torque_inverts_eq31():
 
 
 def test_every_default_is_a_graded_parameter():
-    assert len(defaults.FRICTION_DEFAULTS) > 50
-    for name, p in defaults.FRICTION_DEFAULTS.items():
-        assert isinstance(p, Parameter) and p.name == name
+    # the friction defaults are the packaged engine file's [friction] entries
+    assert len(defaults.FILE_NAMES) > 50
+    for name, file_name in defaults.FILE_NAMES.items():
+        p = defaults.parameter(name)
+        assert p is default_parameter_set()[file_name]
+        assert isinstance(p, Parameter) and p.name == file_name
         assert p.grade in ("P", "L", "D", "derived")
         assert p.unit and p.meaning and p.source
         if p.grade == "L":
@@ -54,7 +58,9 @@ def test_every_default_is_a_graded_parameter():
         defaults.values({"rings.compression.width": -1.0})
 
 
-def test_module_defaults_match_parameter_table():
+def test_module_constants_read_the_right_keys():
+    # the module constants (keyword defaults of the formulas) are read from the packaged
+    # file; this checks that each constant reads its own key
     v = defaults.value
     pairs = [
         (oil.SAE30_C, "oil.vogel.C"), (oil.SAE30_THETA1, "oil.vogel.theta1"),

@@ -26,7 +26,7 @@ from pathlib import Path
 from engine_model.config.scenario import apply_sets, load_scenario
 from engine_model.output import writers
 from engine_model.output.full_load import write_full_load
-from engine_model.parameters.parameter_set import load_parameter_set
+from engine_model.parameters import load_parameter_set
 from engine_model.simulation import Simulation, SolverSettings
 from engine_model.simulation.steady import check_operating_point
 from engine_model.studies import demo

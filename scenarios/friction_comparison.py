@@ -31,7 +31,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from engine_model.engine.options import ModelOptions  # noqa: E402
-from engine_model.parameters.parameter_set import load_parameter_set  # noqa: E402
+from engine_model.parameters import load_parameter_set  # noqa: E402
 from engine_model.studies import friction_study as fs
 
 CASES = (("mean fmep 90 C", "mean_fmep", 90.0),

@@ -39,7 +39,7 @@ def runs():
 
     from engine_model.analysis.runs import transient_with_table
     from engine_model.engine.options import ModelOptions
-    from engine_model.parameters.parameter_set import load_parameter_set
+    from engine_model.parameters import load_parameter_set
     from engine_model.simulation import Simulation
 
     P = load_parameter_set()

@@ -23,7 +23,7 @@ from engine_model.crank.crankshaft import (
 )
 from engine_model.engine.assembly import full_load_torque
 from engine_model.engine.options import ModelOptions
-from engine_model.parameters.parameter_set import load_parameter_set
+from engine_model.parameters import load_parameter_set
 from engine_model.rotational import TorqueSource
 from engine_model.simulation import Simulation, SolverSettings
 

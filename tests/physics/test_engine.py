@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
-
 from engine_model.analysis.cycles import cycle_table
+
 from engine_model.core.constants import RPM
 from engine_model.engine.assembly import full_load_torque
-from engine_model.parameters.parameter_set import load_parameter_set
+from engine_model.parameters import load_parameter_set
 from engine_model.simulation import Simulation, SolverSettings
 
 SPEED = 1180.0

@@ -43,7 +43,7 @@ from engine_model.core.component import Component
 from engine_model.core.connectors import Flange, RealInput, RealOutput
 from engine_model.crank import bearing_loads as bl
 from engine_model.crank import connecting_rod as rod
-from engine_model.cylinder.params import declare
+from engine_model.parameters.declare import declare
 
 #: the five bearings of Eq. 5-9 with the component that carries each one's outputs
 BEARINGS = ("small_end", "big_end", "crank_pin", "crank_journal", "main_bearing")

@@ -26,19 +26,9 @@ built the model for.
 """
 from __future__ import annotations
 
-from engine_model.core.parameters import Parameter
 from engine_model.parameters import default_parameter_set
+from engine_model.parameters.declare import declare, lookup  # noqa: F401 (used by the cylinder components)
 from engine_model.parameters.schema import CYLINDER_NAMES
-
-
-def lookup(params, name) -> Parameter:
-    """The Parameter called ``name`` from ``params`` or the packaged engine file."""
-    if params is not None and name in params:
-        return params[name]
-    try:
-        return default_parameter_set()[name]
-    except KeyError as exc:
-        raise KeyError(f"no cylinder parameter '{name}' ({exc.args[0]})") from None
 
 
 def value(name: str, params=None):
@@ -55,16 +45,6 @@ def values(overrides=None, params=None) -> dict:
             raise KeyError(f"unknown cylinder parameter '{k}'")
         out[k] = lookup(params, k).check(v)
     return out
-
-
-def declare(component, params, names):
-    """Declare ``names`` on ``component`` as parameters; returns {dotted: local}."""
-    local = {}
-    for name in names:
-        loc = name.replace(".", "_")
-        component.parameter(loc, lookup(params, name), "")
-        local[name] = loc
-    return local
 
 
 def packaged(name: str):

@@ -43,24 +43,29 @@ own.
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 
 from engine_model.crank import kinematics as kin
+from engine_model.engine.trace_sets import (
+    BOUNDARY_IN,
+    BOUNDARY_OUT,
+    VOLUMES,
+    balance_layout,
+    flange_speed,
+)
 from engine_model.gas.flow import upwind
 
 #: warning thresholds per cycle (issue 7): |mass residual| and |energy residual|
 MASS_THRESHOLD = 1e-3
 ENERGY_THRESHOLD = 5e-3
 
-VOLUMES = ("charge_pipe", "inlet_manifold", "exhaust_manifold")
-BOUNDARY_IN = ("ambient_in",)
-BOUNDARY_OUT = ("ambient_out", "ambient_wastegate")
-
-
 class BalanceSpec:
-    """What a balance needs to know of the model: names, geometry, inertias."""
+    """What a balance needs to know of the model: names, geometry, inertias.
+
+    The names come from :func:`engine_model.engine.trace_sets.balance_layout` (a pure
+    function of the DAE's names, so the driver can trace them without this module).
+    """
 
     def __init__(self, dae, params, cylinders, turbo_J=None):
         v = params.value
@@ -68,62 +73,21 @@ class BalanceSpec:
         self.geometry = (v("geometry.bore"), v("geometry.crank_radius"),
                          v("geometry.rod_length"), v("geometry.compression_ratio"))
         self.turbo_J = float(turbo_J if turbo_J is not None else v("turbocharger.inertia"))
-        outs = dae.outputs
-        self.transient = "crank.J_total" in outs
-        # torques absorbed from the crank train by everything on it but the cylinders: ports
-        # named "crank", or "throw<k>" (the mean friction's per-throw shares on the chain)
-        shaft = [n for n in outs if _SHAFT_LOAD.match(n) and not n.startswith("cyl")]
-        self.friction = [n for n in shaft if n == "friction.crank.tau"
-                         or (n.startswith("fric") and n[4:n.index(".")].isdigit())]
-        self.other_loads = [n for n in shaft if n not in self.friction]
-        self.brake = "brake.flange.tau" if self.transient else "crank.flange.tau"
-        # every inertia of the crank train (speed state "<c>.w"): CrankInertias carry J_total,
+        lay = balance_layout(dae, self.cylinders)
+        self.transient = lay.transient
+        self.friction = list(lay.friction)
+        self.other_loads = list(lay.other_loads)
+        self.brake = lay.brake
+        # every inertia of the crank train: CrankInertias carry J_total (a traced name),
         # plain Inertias (the load side of an elastic shaft) a constant J
-        self.inertias = {}
-        if self.transient:
-            for n in dae.x_names:
-                c = n[:-2]
-                if not n.endswith(".w") or c == "turbo":
-                    continue
-                self.inertias[c] = (f"{c}.J_total" if f"{c}.J_total" in outs
-                                    else float(dae.parameters[f"{c}.J"].value))
-        # compliant segments of an elastic crankshaft
-        self.segments = [n[:-len(".w_rel")] for n in outs if n.endswith(".w_rel")]
+        self.inertias = {c: (J if J is not None else float(dae.parameters[f"{c}.J"].value))
+                         for c, J in lay.inertias.items()}
+        self.segments = list(lay.segments)
         self.engine_balance = True
-        self.names = self._names()
-        missing = [n for n in self.names if n not in outs]
+        self.names = list(lay.names)
+        missing = [n for n in self.names if n not in dae.outputs]
         if missing:
             raise KeyError(f"balances: the model has no {missing[0]!r}")
-
-    def _names(self):
-        n = ["crank.flange.w", self.brake, *self.friction, *self.other_loads,
-             "compressor.mdot", "turbine.mdot", "wastegate.mdot", "aftercooler.heat_rate",
-             "compressor.power", "turbine.power", "compressor.flange.tau",
-             "turbine.flange.tau", "turbo.w"]
-        n += [_flange_speed(x) for x in (self.brake, *self.friction, *self.other_loads)]
-        for c, J in self.inertias.items():
-            n.append(f"{c}.w")
-            if isinstance(J, str):
-                n.append(J)
-        for seg in self.segments:
-            n += [f"{seg}.tau", f"{seg}.w_rel"]
-        for vol in VOLUMES:
-            n += [f"{vol}.m", f"{vol}.U"]
-        for b in BOUNDARY_IN + BOUNDARY_OUT:
-            n.append(f"balance.{b}.H_out")
-        for c in self.cylinders:
-            n += [f"{c}.{q}" for q in ("p", "phi", "crank.w", "m", "U", "heat_release_rate",
-                                       "heat_loss_rate", "burn_rate")]
-            n += [f"balance.{c}.H_intake", f"balance.{c}.H_exhaust"]
-        return n
-
-
-_SHAFT_LOAD = re.compile(r"^(?!crank\.)[A-Za-z_][A-Za-z_0-9]*\.(crank|throw\d+)\.tau$")
-
-
-def _flange_speed(tau_name):
-    """'brake.flange.tau' -> 'brake.flange.w': the speed of the flange a torque acts at."""
-    return tau_name[:-len("tau")] + "w"
 
 
 def prepare(dae, params, cylinders, turbo_J=None):
@@ -230,7 +194,7 @@ def _terms(get, t, spec):
 
     # the engine between the ambient reservoirs
     def work(n):  # work absorbed through a flange, at that flange's own speed
-        return integ(np.asarray(get(n)) * np.asarray(get(_flange_speed(n))))
+        return integ(np.asarray(get(n)) * np.asarray(get(flange_speed(n))))
 
     W_brake = work(spec.brake)
     W_fric = sum((work(n) for n in spec.friction), np.zeros_like(t))

@@ -1,37 +1,12 @@
-"""Bearing loads after a run: per-cycle maxima, loading rate, polar diagrams, Fig. 6 data.
+"""Bearing loads after a run: load frames, polar diagrams, Fig. 6 data.
 
-Works on the per-degree trace of a transient (:class:`~engine_model.simulation.
-transient.TransientResult`), whose names come from
+Works on the per-degree trace of a transient result, whose names come from
 :mod:`engine_model.crank.bearing_components`: ``bearings<c>.<bearing>_{x,y,total}``
 for the small end, big end and crank pin of cylinder c, and
 ``main_journal<j>.<bearing>_{x,y,total}`` for the crank journal and main bearing
-of journal j.
-
-Per cycle (paper Fig. 11 and the text around it), for each of the five
-bearings, over all cylinders (or journals) of the engine:
-
-* ``<bearing>_max_kN``: the largest load (Eq. 10a) in the cycle;
-* ``<bearing>_max_deg_after_firing_tdc``: where it occurs, in deg crank angle
-  after the firing TDC of the cylinder whose load it is (for a journal: of the
-  neighbouring cylinder that fired last before it).  The paper's 181-184 deg
-  (firing TDC at 180 deg, engine-data.md section 1) are 1-4 deg here;
-* ``<bearing>_max_at``: the cylinder (``cyl3``) or journal (``journal4``);
-* ``<bearing>_loading_rate_kN_per_s``: (max of this cycle - max of the previous
-  cycle) / duration of this cycle; NaN for the first cycle (no cycle before it
-  in the trace).
-
-Cycle windows: the report's cycle k spans crank angles 4 pi (k - 1) to 4 pi k
-from the load change, cylinder 1's firing TDC at its start, so a cylinder's
-firing peak can straddle a window edge (cylinder 1's peak a few degrees after
-4 pi k, its rise before it).  Each cylinder's maximum in cycle k is therefore
-taken over that cylinder's own cycle in the paper's convention, -180 to 540 deg
-from its k-th firing TDC after the load change (at crank angle 4 pi (k - 1) +
-offset), clipped to the trace; a journal uses the window of the neighbour
-that fires first in the cycle, which holds the other neighbour's k-th firing
-too, at least 60 deg from its edges (the firing offsets of adjacent cylinders
-of the 1-5-3-6-2-4 engine differ by 240, 360 or 480 deg).  The loading rate divides by
-the duration of the report's cycle k.  The peak is located on the trace's grid
-(about 1 deg) and refined by a parabola through the three points around it.
+of journal j.  The per-cycle maxima and loading rates (paper Fig. 11) are columns of
+the cycle table (:func:`engine_model.analysis.cycles.add_bearing_columns`); a
+cylinder's own cycle is :func:`engine_model.analysis.cycles.cylinder_cycle_mask`.
 """
 from __future__ import annotations
 
@@ -39,126 +14,17 @@ import math
 
 import numpy as np
 
+from engine_model.analysis.cycles import (
+    PER_CYLINDER,
+    cylinder_cycle_mask,
+    firing_offsets,
+)
 from engine_model.crank import bearing_loads as bl
 from engine_model.crank import connecting_rod as rod
 
-PER_CYLINDER = ("small_end", "big_end", "crank_pin")
-PER_JOURNAL = ("crank_journal", "main_bearing")
-BEARINGS = PER_CYLINDER + PER_JOURNAL
 #: the frame each bearing's (x, y) of Eq. 5-9 is written in
 OWN_FRAME = {"small_end": "rod", "big_end": "rod", "crank_pin": "crank",
              "crank_journal": "crank", "main_bearing": "engine"}
-
-
-def _names(trace, prefix, bearing):
-    """{number: trace name of the total} for components ``<prefix><n>``."""
-    out = {}
-    for name in trace:
-        head, _, tail = name.partition(".")
-        if tail == f"{bearing}_total" and head.startswith(prefix) and head[len(prefix):].isdigit():
-            out[int(head[len(prefix):])] = name
-    return dict(sorted(out.items()))
-
-
-def _offsets(result, cylinders):
-    """Firing offsets [rad] by cylinder: the model's own parameters, else the 1-5-3-6-2-4 order."""
-    dae = (result.extra or {}).get("dae") if hasattr(result, "extra") else None
-    out = {}
-    for c in cylinders:
-        par = getattr(dae, "parameters", {}).get(f"bearings{c}.offset") if dae else None
-        out[c] = float(par.value) if par is not None else bl.firing_offset(c)
-    return out
-
-
-def _peak(phi, y, sel):
-    """(value, crank angle) of the maximum of y over the samples ``sel``, parabola-refined."""
-    idx = np.flatnonzero(sel)
-    k = idx[int(np.argmax(y[idx]))]
-    val, at = float(y[k]), float(phi[k])
-    if idx[0] < k < idx[-1]:
-        y0, y1, y2 = y[k - 1], y[k], y[k + 1]
-        den = y0 - 2.0 * y1 + y2
-        if den < 0.0:
-            d = 0.5 * (y0 - y2) / den  # vertex offset in samples, within (-1/2, 1/2)
-            h = 0.5 * (phi[k + 1] - phi[k - 1])
-            at = float(phi[k] + d * h)
-            val = float(y1 - 0.25 * (y0 - y2) * d)
-    return val, at
-
-
-def _after_tdc(phi_crank, offsets):
-    """Degrees after the most recent firing TDC among ``offsets`` (crank angle phi_crank)."""
-    return min(math.degrees((phi_crank - o) % (4.0 * math.pi)) for o in offsets)
-
-
-def add_bearing_columns(result, rows):
-    """Add the per-cycle bearing-load columns (module docstring) to the report's ``rows``."""
-    tr = result.trace
-    if not rows or not _names(tr, "bearings", "big_end"):
-        return rows
-    phi, t = tr["crank.phi"], tr["time"]
-    cylinders = list(_names(tr, "bearings", "big_end"))
-    offs = _offsets(result, cylinders)
-    series = {}
-    # (where, trace name, offsets of the cylinders loading it, offset of its cycle window)
-    for b in PER_CYLINDER:
-        series[b] = [(f"cyl{c}", nm, [offs[c]], offs[c])
-                     for c, nm in _names(tr, "bearings", b).items()]
-    for b in PER_JOURNAL:
-        series[b] = []
-        for j, nm in _names(tr, "main_journal", b).items():
-            near = [offs[c] for c in bl.journal_cylinders(j, max(6, max(cylinders)))
-                    if c in offs]
-            series[b].append((f"journal{j}", nm, near, min(near)))
-    previous = {}
-    for row in rows:
-        k = row["cycle"]
-        lo, hi = 4 * math.pi * (k - 1), 4 * math.pi * k
-        t0, t1 = np.interp([lo, hi], phi, t)
-        for b, items in series.items():
-            best = None
-            for where, nm, o, start in items:
-                tdc = lo + start  # this cylinder's k-th firing TDC after the load change
-                sel = (phi >= tdc - math.pi) & (phi < tdc + 3.0 * math.pi)
-                val, at = _peak(phi, np.asarray(tr[nm]), sel)
-                if best is None or val > best[0]:
-                    best = (val, at, where, o)
-            val, at, where, o = best
-            row[f"{b}_max_kN"] = val / 1e3
-            row[f"{b}_max_deg_after_firing_tdc"] = _after_tdc(at, o)
-            row[f"{b}_max_at"] = where
-            row[f"{b}_loading_rate_kN_per_s"] = (
-                (val - previous[b]) / 1e3 / (t1 - t0) if b in previous else math.nan)
-            previous[b] = val
-    return rows
-
-
-def max_loading_rate(rows, bearing=None):
-    """The largest per-cycle loading rate over the run: (kN/s, cycle, bearing).
-
-    ``bearing=None`` takes the largest over all five bearings.  Returns
-    (nan, None, None) when the rows carry no bearing columns or only one cycle.
-    """
-    best = (math.nan, None, None)
-    for b in ([bearing] if bearing else BEARINGS):
-        key = f"{b}_loading_rate_kN_per_s"
-        for r in rows:
-            val = r.get(key, math.nan)
-            if not math.isnan(val) and (math.isnan(best[0]) or val > best[0]):
-                best = (float(val), r["cycle"], b)
-    return best
-
-
-def bearing_summary(rows):
-    """Headline numbers for a run's summary: the maximum loading rate and peak loads."""
-    if not rows or "big_end_max_kN" not in rows[0]:
-        return {}
-    rate, cycle, b = max_loading_rate(rows)
-    out = {"bearing_loading_rate_max_kN_per_s": None if math.isnan(rate) else round(rate, 6),
-           "bearing_loading_rate_max_cycle": cycle, "bearing_loading_rate_max_bearing": b}
-    for b in BEARINGS:
-        out[f"{b}_load_max_kN"] = round(max(r[f"{b}_max_kN"] for r in rows), 6)
-    return out
 
 
 # ------------------------------------------------------------------ frames ---
@@ -214,25 +80,42 @@ def load_in_frame(x, y, bearing, phi, frame, r=None, L_rod=None):
 
 # ------------------------------------------------------------- polar plots ---
 
-def cycle_load_vector(result, bearing, number, cycle, frame="own", r=0.090, L_rod=0.340):
+def rod_geometry(result, cylinder=1, params=None):
+    """(crank radius, rod length) [m]: from ``params`` when given, else the run's own model
+    (the bearing component's parameters in ``result.dae``)."""
+    if params is not None:
+        return params.value("geometry.crank_radius"), params.value("geometry.rod_length")
+    pars = getattr(getattr(result, "dae", None), "parameters", None) or {}
+    try:
+        return (float(pars[f"bearings{cylinder}.geometry_crank_radius"].value),
+                float(pars[f"bearings{cylinder}.geometry_rod_length"].value))
+    except KeyError:
+        raise KeyError("the crank radius and rod length are neither given (params) nor "
+                       f"parameters of the run's model (bearings{cylinder}.geometry_*)") from None
+
+
+def cycle_load_vector(result, bearing, number, cycle, frame="own", params=None):
     """One cycle of a bearing's load vector from a trace: (deg after firing TDC, x, y) in N.
 
     ``number`` is the cylinder (small end, big end, crank pin) or journal
     (crank journal, main bearing).  The cycle is that cylinder's (for a journal:
     its first neighbour's) own: -180 to 540 deg after its ``cycle``-th firing
     TDC after the load change, clipped to the trace; add 180 deg for the
-    paper's axis (firing TDC at 180 deg).  ``r`` and ``L_rod`` [m] are needed to
-    turn rod-frame loads (small and big end) into another frame.
+    paper's axis (firing TDC at 180 deg).  Turning rod-frame loads (small and big
+    end) into another frame needs the crank radius and rod length: those of the
+    run's model, or of ``params`` (a ParameterSet) when given (:func:`rod_geometry`).
     """
     tr = result.trace
     prefix = "bearings" if bearing in PER_CYLINDER else "main_journal"
     base = f"{prefix}{number}.{bearing}"
     first = number if bearing in PER_CYLINDER else bl.journal_cylinders(number)[0]
-    off = _offsets(result, [first])[first]
-    tdc = 4 * math.pi * (cycle - 1) + off
+    off = firing_offsets(result, [first])[first]
+    sel, tdc = cylinder_cycle_mask(tr, cycle, off)
     phi_c = tr["crank.phi"]
-    sel = (phi_c >= tdc - math.pi) & (phi_c < tdc + 3 * math.pi)
     phi = phi_c[sel] - off  # this cylinder's crank angle (continuous)
+    r = L_rod = None
+    if frame not in ("own", OWN_FRAME[bearing]) and OWN_FRAME[bearing] == "rod":
+        r, L_rod = rod_geometry(result, first, params)
     x, y = load_in_frame(tr[base + "_x"][sel], tr[base + "_y"][sel], bearing, phi, frame, r,
                          L_rod)
     return np.degrees(phi_c[sel] - tdc), x, y
@@ -270,10 +153,9 @@ def plot_polar(x, y, ax=None, label=None, unit="kN", title=None, mark_every_deg=
     return ax
 
 
-def polar_diagram(result, bearing, number, cycle, frame="own", ax=None, r=0.090, L_rod=0.340,
-                  **kw):
+def polar_diagram(result, bearing, number, cycle, frame="own", ax=None, params=None, **kw):
     """Polar diagram of one bearing over one cycle of a run (Fig. 12/13 style)."""
-    deg, x, y = cycle_load_vector(result, bearing, number, cycle, frame, r, L_rod)
+    deg, x, y = cycle_load_vector(result, bearing, number, cycle, frame, params)
     fr = OWN_FRAME[bearing] if frame == "own" else frame
     kw.setdefault("title", f"{bearing.replace('_', ' ')} {number}, cycle {cycle} ({fr} frame)")
     return plot_polar(x, y, ax=ax, deg=deg, **kw)

@@ -200,26 +200,3 @@ def natural_frequencies(params, crankshaft, *, n_cylinders=6, damping=False, rec
     # the rigid-body pair sits at 0 (a Jordan block, perturbed to ~sqrt(eps |A|) by rounding)
     tol = 1e-6 * math.sqrt(max(np.abs(A).max(), 1.0))
     return sorted(float(l.imag) / (2 * math.pi) for l in lam if l.imag > tol)
-
-
-# ------------------------------------------------------------------ per cycle
-def twist_columns(trace, sel, ts):
-    """Per-cycle shaft-twist columns [deg] for report.cycle_table, if the trace has them.
-
-    ``twist_max_deg`` / ``twist_min_deg`` / ``twist_mean_deg``: the torsional
-    deformation phi - phi_L (``coupling.phi_rel``), maximum, minimum and time
-    mean over the cycle; for the chain also ``segment<j>_twist_{max,min,mean}_deg``.
-    """
-    row = {}
-    names = [("twist", "coupling.phi_rel")]
-    names += sorted(((n.split(".")[0] + "_twist", n) for n in trace
-                     if n.startswith("segment") and n.endswith(".phi_rel")),
-                    key=lambda p: int(p[0][len("segment"):-len("_twist")]))
-    for col, name in names:
-        if name not in trace:
-            continue
-        y = np.degrees(np.asarray(trace[name])[sel])
-        row[f"{col}_max_deg"] = float(np.max(y))
-        row[f"{col}_min_deg"] = float(np.min(y))
-        row[f"{col}_mean_deg"] = float(np.trapezoid(y, ts) / (ts[-1] - ts[0]))
-    return row

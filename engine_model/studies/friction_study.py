@@ -11,22 +11,21 @@
 * :func:`paper_cycle` cuts one cycle of the per-degree trace for plotting in
   the paper's convention (firing TDC of cylinder 1 at 180 deg).
 
-Cycle k spans crank angles 4 pi (k-1) .. 4 pi k after the load change; cylinder
-1 fires at the start of each (its firing offset is 0).  All figures are SI
+Cycle k spans crank angles 4 pi (k-1) .. 4 pi k after the load change
+(:mod:`engine_model.analysis.cycles`); cylinder 1 fires at the start of each (its
+firing offset is 0).  All figures are SI
 (Pa, m, N m, rpm only for speeds, as the cycle table has it).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine_model.analysis.friction_figures import (
-    COMPONENTS,
-    GROUPS,
-    TOTAL,
-    friction_cycle_figures,
+from engine_model.analysis.cycles import (
+    cycle_table,
+    cycle_window,
+    friction_per_cycle,
 )
 from engine_model.simulation.transient import run_transient
 
@@ -34,9 +33,6 @@ SPEED_RPM = 1180.0
 LOAD_INITIAL = 0.10
 LOAD_FINAL = 0.75
 OIL_TEMPERATURE = "friction.oil.temperature"
-
-#: every torque that gets a reduced fmep: component/group -> variable of CylinderFriction
-FMEP_TERMS = {**COMPONENTS, **{g: v for g, (v, _) in GROUPS.items()}, "total": TOTAL}
 
 
 @dataclass
@@ -65,63 +61,6 @@ class FrictionCase:
                 "final_speed_rpm": float(self.speed_rpm[-1]), "cycles": int(d.size)}
 
 
-def _cycle_window(trace, k, names, n=721):
-    """Values of ``names`` over cycle k on n whole-degree crank angles; (phi, dict)."""
-    phi = np.asarray(trace["crank.phi"])
-    lo, hi = 4 * math.pi * (k - 1), 4 * math.pi * k
-    grid = np.linspace(lo, hi, n)
-    return grid, {nm: np.interp(grid, phi, np.asarray(trace[nm])) for nm in names}
-
-
-def cylinder_cycle(trace, k, cylinder=1):
-    """The ``fric<cylinder>.*`` trace of cycle k on whole degrees (prefix removed), with phi."""
-    pre = f"fric{cylinder}."
-    names = [n for n in trace if n.startswith(pre)]
-    grid, vals = _cycle_window(trace, k, names)
-    out = {n[len(pre):]: y for n, y in vals.items()}
-    out["crank_phi"] = grid
-    return out
-
-
-def friction_per_cycle(result, n_cylinders=6, n_cycles=None):
-    """Per-cycle reduced fmep [Pa] per component, cylinder 1 and engine, and top-ring film.
-
-    Returns a list of dicts (one per complete cycle): ``cyl1_fmep_<term>``,
-    ``engine_fmep_<term>`` (sum of the cylinders' torques over the cycle divided
-    by the engine swept volume), ``cyl1_film_mean_m``, ``cyl1_film_min_m``,
-    ``cyl1_f_top_max``, plus the Chen-Flynn fmep of the same cycle
-    (``chen_flynn_fmep``, cycle mean of ``friction.fmep``, not acting on the crank
-    in a detailed run).  ``n_cycles``: the number of complete cycles (default: the
-    rows of ``result.cycles``).
-    """
-    tr = result.trace
-    if "fric1.torque" not in tr:
-        raise KeyError("the trace has no detailed friction (run with friction='detailed')")
-    V_engine = result.extra["swept_volume"]
-    V_cyl = V_engine / n_cylinders
-    n_full = len(result.cycles) if n_cycles is None else n_cycles
-    cyls = [int(c[3:]) for c in result.extra["cylinders"]]
-    rows = []
-    for k in range(1, n_full + 1):
-        row = {"cycle": k}
-        c1 = cylinder_cycle(tr, k, 1)
-        fig = friction_cycle_figures(c1, V_cyl, phi=c1["crank_phi"])
-        for term in FMEP_TERMS:
-            row[f"cyl1_fmep_{term}"] = fig[f"fmep_{term}"]
-        row["cyl1_film_mean_m"] = fig["film_mean"]
-        row["cyl1_film_min_m"] = fig["film_min"]
-        row["cyl1_f_top_max"] = fig["f_top_max"]
-        names = [f"fric{c}.{var}" for c in cyls for var in FMEP_TERMS.values()]
-        grid, vals = _cycle_window(tr, k, names + ["friction.fmep"])
-        for term, var in FMEP_TERMS.items():
-            tau = sum(vals[f"fric{c}.{var}"] for c in cyls)
-            row[f"engine_fmep_{term}"] = float(np.trapezoid(tau, grid)) / V_engine
-        row["chen_flynn_fmep"] = float(np.trapezoid(vals["friction.fmep"], grid)
-                                       / (grid[-1] - grid[0]))
-        rows.append(row)
-    return rows
-
-
 def run_friction_case(params, *, friction="detailed", oil_temperature_C=90.0, cycles=60,
                       speed_rpm=SPEED_RPM, load_initial=LOAD_INITIAL, load_final=LOAD_FINAL,
                       label=None, log=None, keep_result=True, **kw):
@@ -133,22 +72,22 @@ def run_friction_case(params, *, friction="detailed", oil_temperature_C=90.0, cy
     and its governor setting instead of the case's own steady point: that is how
     the oil temperature alone is varied.  Returns a :class:`FrictionCase`
     whose ``cycles`` rows carry the transient's cycle table and, for the
-    detailed model, the columns of :func:`friction_per_cycle`.
+    detailed model, the columns of :func:`.cycles.friction_per_cycle`.
     """
     T_oil = oil_temperature_C + 273.15
     p = params.override(OIL_TEMPERATURE, T_oil)
     res = run_transient(p, speed_rpm=speed_rpm, load_initial=load_initial,
                         load_profile=lambda t: load_final, cycles=cycles, friction=friction,
                         log=log, **kw)
-    rows = [dict(r) for r in res.cycles]
+    rows = cycle_table(res)[:cycles]
     if friction == "detailed" and rows:
-        # computed once, by the cycle table (report.add_friction_columns)
-        for r, f in zip(rows, res.extra["friction_per_cycle"]):
+        # the cycle table holds the headline friction columns; the study keeps every figure
+        for r, f in zip(rows, friction_per_cycle(res, n_cycles=len(rows))):
             r.update({k: v for k, v in f.items() if k != "cycle"})
     label = label or f"{friction} {oil_temperature_C:g} C"
     case = FrictionCase(label, friction, T_oil, rows, res if keep_result else None,
                         {"initial_speed_rpm": float(speed_rpm), "complete": res.complete,
-                         "reason": res.reason, "wall_time_s": res.extra.get("wall_time_s")})
+                         "reason": res.reason, "wall_time_s": res.wall_time_s})
     return case
 
 
@@ -180,9 +119,10 @@ def paper_cycle(trace, k, names, cylinder_offset=0.0):
     The samples of cycle k (firing TDC of cylinder 1 at its start) are shifted
     by 180 deg and wrapped into 0..720: the compression stroke shown at 0-180
     deg is the one at the end of cycle k, so all points belong to cycle k.
-    Returns (deg, dict) sorted by angle, 720 points (the duplicate end dropped).
+    Returns (deg, dict) sorted by angle, on the trace's own crank-angle step over the
+    cycle (720 points for 1 deg outputs: the duplicate end dropped).
     """
-    grid, vals = _cycle_window(trace, k, names)
+    grid, vals = cycle_window(trace, k, names)
     deg = (np.degrees(grid - grid[0] - cylinder_offset) + 180.0) % 720.0
     order = np.argsort(deg[:-1], kind="stable")
     return deg[:-1][order], {n: y[:-1][order] for n, y in vals.items()}
@@ -190,7 +130,7 @@ def paper_cycle(trace, k, names, cylinder_offset=0.0):
 
 def mean_fmep_torque_per_cylinder(trace, k, n_cylinders=6):
     """Eq. 31 torque per cylinder [N m] over cycle k: the Chen-Flynn engine torque / n."""
-    grid, vals = _cycle_window(trace, k, ["friction.torque"])
+    grid, vals = cycle_window(trace, k, ["friction.torque"])
     return float(np.trapezoid(vals["friction.torque"], grid) / (grid[-1] - grid[0])) / n_cylinders
 
 

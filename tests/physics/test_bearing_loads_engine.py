@@ -25,6 +25,8 @@ import math
 import numpy as np
 import pytest
 
+from engine_model.analysis.cycles import cycle_table
+
 pytestmark = pytest.mark.slow
 
 CYCLES = 8
@@ -52,6 +54,7 @@ def runs():
         out[rod] = run_transient(P, speed_rpm=SPEED_RPM, load_initial=0.10,
                                  load_profile=lambda t: 0.75, cycles=CYCLES, steady=steady,
                                  connecting_rod=rod, log=lambda s: None)
+        out[rod].cycles = cycle_table(out[rod])[:CYCLES]
         wall[f"{rod}_s"] = time.perf_counter() - started
     out["wall"] = wall
     print("\nwall times:", json.dumps({k: round(v, 1) for k, v in wall.items()}))
@@ -265,7 +268,7 @@ def test_per_cycle_maximum_follows_the_peak_pressure(runs):
     print("\nper cycle [max kN, deg after firing TDC, where, loading rate kN/s]:")
     for e in summary:
         print(json.dumps(e))
-    from engine_model.analysis.bearing_analysis import max_loading_rate
+    from engine_model.analysis.cycles import max_loading_rate
 
     rate, cycle, bearing = max_loading_rate(rows)
     print(f"maximum loading rate over cycles 1-{CYCLES}: {rate:.1f} kN/s ({bearing}, cycle {cycle};"

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from engine_model.analysis.cycles import cycle_table
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import simulate
 from engine_model.crank.crankshaft import (
@@ -156,6 +157,7 @@ def _single(params, load, steady, stiffness_factor=1.0, cycles=6):
                         cycles=cycles, n_cylinders=1, crankshaft="two_mass", steady=steady,
                         log=lambda m: None, rtol=1e-7, atol=1e-9)
     assert res.complete, res.reason
+    res.cycles = cycle_table(res)[:cycles]
     return res
 
 
@@ -188,7 +190,7 @@ def test_single_cylinder_twist_fig8(single_cylinder):
               f"minimum in the late compression stroke {tw[comp].min():+.4f} deg; "
               f"cycle min {tw.min():+.4f} deg at {ang[np.argmin(tw)]:.1f}; "
               f"mean {res.cycles[-1]['twist_mean_deg']:+.4f} deg; wall "
-              f"{res.extra['wall_time_s']:.1f} s")
+              f"{res.wall_time_s:.1f} s")
         # the gas torque during compression twists the shaft backwards ...
         assert tw[comp].min() < 0.0
         # ... and combustion drives it forwards: the cycle's largest twist early in expansion
@@ -214,7 +216,8 @@ def load_increase(params):
         runs[kind] = run_transient(params, speed_rpm=SPEED, load_initial=0.10,
                                    load_profile=lambda t: 0.75, cycles=8, steady=st,
                                    log=lambda m: None, crankshaft=kind)
-        print(kind, "wall", round(runs[kind].extra["wall_time_s"], 1), "s")
+        runs[kind].cycles = cycle_table(runs[kind])[:8]
+        print(kind, "wall", round(runs[kind].wall_time_s, 1), "s")
     # Fig. 10's stiffness effect: the same step with half and double the coupling stiffness
     k = params.value("crankshaft.stiffness")
     for key, factor in (("half", 0.5), ("double", 2.0)):
@@ -222,6 +225,7 @@ def load_increase(params):
                                   speed_rpm=SPEED, load_initial=0.10,
                                   load_profile=lambda t: 0.75, cycles=5, steady=st,
                                   log=lambda m: None, crankshaft="two_mass")
+        runs[key].cycles = cycle_table(runs[key])[:5]
     return runs
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from engine_model.analysis.cycles import cycle_table
 from engine_model.engine.assembly import RPM
 from engine_model.parameters.parameter_set import load_parameter_set
 from engine_model.simulation.steady import solve_steady
@@ -43,7 +44,7 @@ def test_short_load_step_transient(params, steady_10):
     res = run_transient(params, speed_rpm=SPEED, load_initial=0.10, load_profile=lambda t: 0.75,
                         cycles=5, steady=steady_10, log=lambda m: None)
     assert res.complete
-    rows = res.cycles
+    rows = cycle_table(res)[:5]
     assert len(rows) >= 4
     speeds = [r["speed_rpm"] for r in rows]
     assert speeds[0] < SPEED and min(speeds) < SPEED - 10.0  # the speed droops

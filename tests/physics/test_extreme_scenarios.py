@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from engine_model.analysis.cycles import cycle_table
+
 ROOT = Path(__file__).resolve().parents[2]
 EXTREME = ROOT / "scenarios" / "extreme"
 MASS, ENERGY = 1e-3, 5e-3
@@ -141,7 +143,8 @@ def test_six_cylinder_balances_in_steady_state_and_short_transient():
     start = solve_steady(sc.parameters, 1180.0, 0.10)
     res = run_transient(sc.parameters, speed_rpm=1180.0, load_initial=0.10,
                         load_profile=sc.load_fraction, cycles=3, steady=start)
-    assert res.complete and len(res.cycles) == 3
-    for row in res.cycles:
+    rows = cycle_table(res)[:3]
+    assert res.complete and len(rows) == 3
+    for row in rows:
         print({k: v for k, v in row.items() if "balance" in k})
-    assert_balances([{k: str(v) for k, v in row.items()} for row in res.cycles])
+    assert_balances([{k: str(v) for k, v in row.items()} for row in rows])

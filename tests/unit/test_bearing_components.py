@@ -1,4 +1,4 @@
-"""Bearing-load components, per-cycle bearing figures, rod models in Eq. 27a, Fig. 6 data.
+"""Bearing-load components, rod models in Eq. 27a, Fig. 6 data.
 
 * energy: with no gas force, no gravity and no friction, a crank carrying
   slider-crank mechanisms (either rod model, through
@@ -10,12 +10,10 @@
   formulas of Appendix A);
 * frame maps of the polar diagrams against the paper's pairings (B1 = -B2,
   B3 = -B4 as vectors);
-* per-cycle maxima, angles and loading rate on a synthetic trace with known peaks;
 * Fig. 6 data: the two rods agree in the two-mass equivalence limit, and which
   one has the larger extremes follows the sign of G_rod - m x_rod (L - x_rod).
 """
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -152,51 +150,6 @@ def test_frame_maps_pair_the_bearings(phi):
     bx, by = ba.load_in_frame(loads.journal.x, loads.journal.y, "crank_journal", phi, "engine")
     cx, cy = ba.load_in_frame(bx, by, "main_bearing", phi, "crank")
     assert (float(cx), float(cy)) == pytest.approx((loads.journal.x, loads.journal.y), abs=1e-6)
-
-
-# ----------------------------------------------------- per-cycle columns ---
-
-def _synthetic_result(peaks_kN, after_deg=2.5, n_cycles=3, speed_rpm=1180.0):
-    """A trace with one Gaussian firing peak per cylinder per cycle, heights by cycle."""
-    w = speed_rpm * 2 * math.pi / 60
-    phi = np.radians(np.arange(0.0, 720.0 * n_cycles + 0.5, 1.0))
-    t = phi / w
-    tr = {"crank.phi": phi, "time": t}
-    for c in range(1, 7):
-        off = bl.firing_offset(c)
-        y = np.full_like(phi, 1e3)
-        for k in range(n_cycles):
-            centre = 4 * math.pi * k + off + math.radians(after_deg)
-            y += peaks_kN[k] * 1e3 * (1.0 - 0.01 * c) * np.exp(
-                -0.5 * ((phi - centre) / math.radians(6.0)) ** 2)
-        for b in ("small_end", "big_end", "crank_pin"):
-            tr[f"bearings{c}.{b}_total"] = y
-    for j in range(1, 8):
-        near = bl.journal_cylinders(j)
-        tr[f"main_journal{j}.crank_journal_total"] = 0.9 * tr[f"bearings{near[0]}.big_end_total"]
-        tr[f"main_journal{j}.main_bearing_total"] = 0.9 * tr[f"bearings{near[-1]}.big_end_total"]
-    rows = [{"cycle": k + 1} for k in range(n_cycles)]
-    return SimpleNamespace(trace=tr, extra={}), rows, 4 * math.pi / w
-
-
-def test_per_cycle_maximum_angle_and_loading_rate():
-    peaks = [100.0, 130.0, 125.0]
-    res, rows, period = _synthetic_result(peaks)
-    ba.add_bearing_columns(res, rows)
-    for k, r in enumerate(rows):
-        base = 1.0 + peaks[k] * 0.99  # cylinder 1 has the highest peaks (factor 1 - 0.01 c)
-        assert r["big_end_max_kN"] == pytest.approx(base, rel=2e-4)
-        assert r["big_end_max_at"] == "cyl1"
-        assert r["big_end_max_deg_after_firing_tdc"] == pytest.approx(2.5, abs=0.05)
-        assert r["main_bearing_max_kN"] == pytest.approx(0.9 * base, rel=2e-4)
-        assert r["main_bearing_max_deg_after_firing_tdc"] == pytest.approx(2.5, abs=0.05)
-    assert math.isnan(rows[0]["big_end_loading_rate_kN_per_s"])
-    assert rows[1]["big_end_loading_rate_kN_per_s"] == pytest.approx(30.0 * 0.99 / period,
-                                                                      rel=1e-3)
-    assert rows[2]["big_end_loading_rate_kN_per_s"] == pytest.approx(-5.0 * 0.99 / period,
-                                                                      rel=1e-3)
-    rate, cycle, _ = ba.max_loading_rate(rows, "big_end")
-    assert cycle == 2 and rate == pytest.approx(30.0 * 0.99 / period, rel=1e-3)
 
 
 def test_polar_diagram_draws(tmp_path):

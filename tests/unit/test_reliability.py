@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from engine_model.analysis.cycles import complete_cycles, cycle_span, cycle_table
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "scenarios" / "load_increase_10_75.toml"
 ONE_CYL = ["--set", "engine.cylinders_active=1"]
@@ -52,14 +54,17 @@ def _write_and_read(res, tmp_path):
     """Write a result as the CLI does and read every file back."""
     import h5py
 
-    from engine_model.output import report
+    from engine_model.analysis.cycles import summarise
+    from engine_model.output.plots import plot_cycles
+    from engine_model.output.trace import write_trace
+    from engine_model.output.writers import write_cycles_csv, write_json
 
-    summary = report.summarise(res.cycles, 1180.0, float(res.trace["time"][-1]), res.complete,
-                               res.reason, res.extra.get("failure"))
-    report.write_json(summary, tmp_path / "summary.json")
-    report.write_cycles_csv(res.cycles, tmp_path / "cycles.csv")
-    report.write_trace_h5(res, tmp_path / "trace.h5")
-    figures = report.plot_cycles(res.cycles, tmp_path)
+    table = cycle_table(res)
+    summary = summarise(res, table)
+    write_json(summary, tmp_path / "summary.json")
+    write_cycles_csv(table, tmp_path / "cycles.csv")
+    write_trace(res, tmp_path / "trace.h5")
+    figures = plot_cycles(table, tmp_path)
     back = json.loads((tmp_path / "summary.json").read_text())
     rows = list(csv.DictReader(open(tmp_path / "cycles.csv")))
     with h5py.File(tmp_path / "trace.h5") as f:
@@ -78,14 +83,14 @@ def test_integrator_failure_mid_run_keeps_the_cycles_before_and_says_where(engin
     period = 4 * math.pi / (1180.0 * 2 * math.pi / 60)
     res = engine["run"](cycles=3, profile=lambda t: 0.75 if t < 1.5 * period else math.nan)
     assert not res.complete
-    fail = res.extra["failure"]
+    fail = res.failure
     assert res.reason.startswith("integrator failure in cycle 2 at crank angle")
     assert fail["cycle"] == 2 and 0.0 <= fail["crank_angle_deg"] < 720.0
     # the failure lies where the NaN starts (1.5 cycles at the initial speed), within a piece
     assert abs(fail["time_s"] - 1.5 * period) < period / 12 + 1e-9
     assert "IDA" in fail["idas"] and "states furthest from nominal" in res.reason
     assert len(fail["states"]) == 3 and all(s["name"] in res.reason for s in fail["states"])
-    assert len(res.cycles) == 1  # cycle 1 is complete and kept
+    assert len(cycle_table(res)) == 1  # cycle 1 is complete and kept
     summary, rows, t_end, figures = _write_and_read(res, tmp_path)
     assert summary["complete"] is False and summary["outcome"] == "integrator failure"
     assert summary["failure"]["cycle"] == 2 and summary["cycles"] == 1 and len(rows) == 1
@@ -120,12 +125,13 @@ def test_a_chunk_that_fails_whole_is_retried_in_pieces_and_the_run_goes_on(engin
     base = engine["base"]
     assert calls["pieces"] == tr.RETRY_PIECES
     assert any("retrying it in 12 pieces" in m and "IDA_CONV_FAIL" in m for m in messages)
-    assert res.complete and res.reason == "completed" and res.extra.get("failure") is None
-    assert len(res.cycles) == len(base.cycles) == 3
+    assert res.complete and res.reason == "completed" and res.failure is None
+    got_rows, ref_rows = cycle_table(res), cycle_table(base)
+    assert len(got_rows) == len(ref_rows) == 3
     t, t0 = np.asarray(res.trace["time"]), np.asarray(base.trace["time"])
     assert t.shape == t0.shape and np.all(np.diff(t) > 0)  # pieces joined without repeats
     np.testing.assert_allclose(t, t0, rtol=0, atol=1e-12)
-    for got, ref in zip(res.cycles, base.cycles):
+    for got, ref in zip(got_rows, ref_rows):
         # a restarted integrator differs by its tolerance only
         assert got["speed_rpm"] == pytest.approx(ref["speed_rpm"], abs=1e-3)
         assert got["boost_bar"] == pytest.approx(ref["boost_bar"], rel=1e-6)
@@ -147,7 +153,7 @@ def test_stall_and_over_speed_end_cleanly_with_readable_results(engine, tmp_path
 def test_balances_close_in_the_transient_and_the_steady_state(engine):
     from engine_model.analysis import balances
 
-    rows = engine["base"].cycles
+    rows = cycle_table(engine["base"])
     assert len(rows) == 3
     for r in rows:
         assert abs(r["mass_balance_gas_path"]) < balances.MASS_THRESHOLD, r
@@ -164,10 +170,8 @@ def _balances_with(res, change):
 
     tr = dict(res.trace)
     change(tr)
-    t, phi = tr["time"], tr["crank.phi"]
-    spans = [tuple(np.interp([4 * math.pi * (k - 1), 4 * math.pi * k], phi, t))
-             for k in range(1, len(res.cycles) + 1)]
-    return balances.cycle_balances(tr.__getitem__, t, res.extra["balance_spec"], spans)
+    spans = [cycle_span(tr, k) for k in range(1, complete_cycles(tr) + 1)]
+    return balances.cycle_balances(tr.__getitem__, tr["time"], res.balance_spec, spans)
 
 
 def test_balances_fail_when_a_term_is_missing(engine):

@@ -51,10 +51,10 @@ from engine_model.engine.trace_sets import (
     BOUNDARY_IN,
     BOUNDARY_OUT,
     VOLUMES,
+    add_balance_outputs,
     balance_layout,
     flange_speed,
 )
-from engine_model.gas.flow import upwind
 
 #: warning thresholds per cycle (issue 7): |mass residual| and |energy residual|
 MASS_THRESHOLD = 1e-3
@@ -93,35 +93,13 @@ class BalanceSpec:
 def prepare(dae, params, cylinders, turbo_J=None):
     """Add the derived flow outputs to ``dae`` and return the :class:`BalanceSpec`.
 
-    The enthalpy flows through the cylinder ports and out of the ambient
-    reservoirs are not named variables of the model; they are rebuilt here from
-    the port variables (mass flow, the two stream enthalpies) with the same
-    upwinding as the components, as output expressions of the flat DAE.
+    The enthalpy flows through the cylinder ports and out of the ambient reservoirs
+    are not named variables of the model; :func:`~engine_model.engine.trace_sets.
+    add_balance_outputs` rebuilds them from the port variables (idempotent), so a
+    driver can add and trace them without this module.
     """
-    outs = dae.outputs
-    for c in cylinders:
-        eps = dae.parameters[f"{c}.eps_m"].value if f"{c}.eps_m" in dae.parameters else 1e-6
-        for port, name in (("intake", "H_intake"), ("exhaust", "H_exhaust")):
-            mdot = outs[f"{c}.{port}.mdot"]
-            outs[f"balance.{c}.{name}"] = mdot * upwind(mdot, outs[f"{c}.{port}.h_in"],
-                                                        outs[f"{c}.{port}.h"], eps)
-            dae.info.setdefault(f"balance.{c}.{name}", _Info("W", 1e5))
-    for b in BOUNDARY_IN + BOUNDARY_OUT:
-        mdot = outs[f"{b}.gas.mdot"]
-        outs[f"balance.{b}.H_out"] = -mdot * upwind(mdot, outs[f"{b}.gas.h_in"],
-                                                    outs[f"{b}.gas.h"], 1e-6)
-        dae.info.setdefault(f"balance.{b}.H_out", _Info("W", 1e5))
+    add_balance_outputs(dae, cylinders)
     return BalanceSpec(dae, params, cylinders, turbo_J)
-
-
-class _Info:
-    kind = "output"
-    accumulator = False
-    start = 0.0
-
-    def __init__(self, unit, nominal):
-        self.unit, self.nominal = unit, nominal
-        self.meaning = "derived for the balances"
 
 
 def _cumtrapz(y, x):

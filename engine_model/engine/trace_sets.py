@@ -23,17 +23,21 @@ each volume: their results are columns of the cycle table); for "full" everythin
 Names the DAE does not have are left out, except the ones the cycle table cannot do
 without (a missing one there is an error of the model, reported by the simulator).
 The balances' derived enthalpy flows (``balance.*``) exist once
-``analysis.balances.prepare`` has added them to the DAE: call this after it.
+:func:`add_balance_outputs` (or ``analysis.balances.prepare``, which calls it) has
+added them to the DAE: call this after it.
 
 The names the balances read (:func:`balance_layout`) are a pure function of the
-DAE's names; they are kept here, in the engine layer, so that the driver can list
-them without importing the analysis, which uses the same layout.
+DAE's names, and the derived flows among them are added to the DAE by
+:func:`add_balance_outputs`; both are kept here, in the engine layer, so that a
+driver can add and trace them without importing the analysis, which uses the same.
 """
 from __future__ import annotations
 
 import fnmatch
 import re
 from dataclasses import dataclass
+
+from engine_model.gas.flow import upwind
 
 LEVELS = ("none", "standard", "full")
 
@@ -159,6 +163,43 @@ def balance_layout(dae, cylinders):
         names += [f"balance.{c}.H_intake", f"balance.{c}.H_exhaust"]
     return BalanceLayout(transient, brake, tuple(friction), tuple(other), inertias,
                          tuple(segments), tuple(names))
+
+
+class _Info:
+    kind = "output"
+    accumulator = False
+    start = 0.0
+
+    def __init__(self, unit, nominal):
+        self.unit, self.nominal = unit, nominal
+        self.meaning = "derived for the balances"
+
+
+def add_balance_outputs(dae, cylinders):
+    """Add the enthalpy flows the balances read to ``dae.outputs`` (idempotent); returns dae.
+
+    The flows through the cylinder ports (``balance.<c>.H_intake``, ``H_exhaust``) and
+    out of the ambient reservoirs (``balance.<b>.H_out``) are not named variables of
+    the model; they are rebuilt from the port variables (mass flow, the two stream
+    enthalpies) with the same upwinding as the components, as output expressions.
+    """
+    outs = dae.outputs
+    for c in cylinders:
+        eps = dae.parameters[f"{c}.eps_m"].value if f"{c}.eps_m" in dae.parameters else 1e-6
+        for port, name in (("intake", "H_intake"), ("exhaust", "H_exhaust")):
+            key = f"balance.{c}.{name}"
+            if key not in outs:
+                mdot = outs[f"{c}.{port}.mdot"]
+                outs[key] = mdot * upwind(mdot, outs[f"{c}.{port}.h_in"], outs[f"{c}.{port}.h"],
+                                          eps)
+            dae.info.setdefault(key, _Info("W", 1e5))
+    for b in BOUNDARY_IN + BOUNDARY_OUT:
+        key = f"balance.{b}.H_out"
+        if key not in outs:
+            mdot = outs[f"{b}.gas.mdot"]
+            outs[key] = -mdot * upwind(mdot, outs[f"{b}.gas.h_in"], outs[f"{b}.gas.h"], 1e-6)
+        dae.info.setdefault(key, _Info("W", 1e5))
+    return dae
 
 
 # ---------------------------------------------------------------- the levels

@@ -2,7 +2,8 @@
 
 * the levels nest: none within standard within full, and every name exists in the DAE;
 * "full" is the list the transient traced before the levels (its constants, in order);
-* the balances' names are the analysis' own (``BalanceSpec.names``);
+* the balances' names are the analysis' own (``BalanceSpec.names``), and the derived
+  flows among them can be added without the analysis;
 * the file sets: nothing for "none", "standard" without the names only the balances
   read, "full" everything.
 """
@@ -71,6 +72,21 @@ def test_balance_layout_is_the_balances_own(engine):
     lay = ts.balance_layout(dae, cyl)
     assert list(lay.names) == spec.names
     assert lay.brake == spec.brake and list(lay.friction) == spec.friction
+
+
+def test_a_driver_needs_no_analysis_to_trace_the_balances():
+    """add_balance_outputs alone gives the DAE every name the balances read; idempotent."""
+    params = load_parameter_set()
+    dae = flatten(build_engine(params, ModelOptions(cylinders_active=1), mode="transient"))
+    cyl = cylinder_names(dae)
+    ts.add_balance_outputs(dae, cyl)
+    n_out = len(dae.outputs)
+    ts.add_balance_outputs(dae, cyl)
+    assert len(dae.outputs) == n_out
+    names = ts.trace_outputs(dae, "none", cyl)
+    assert set(ts.balance_layout(dae, cyl).names) <= set(dae.outputs) & set(names)
+    assert balances.prepare(dae, params, cyl).names == list(ts.balance_layout(dae, cyl).names)
+    assert len(dae.outputs) == n_out
 
 
 def test_file_sets(engine):

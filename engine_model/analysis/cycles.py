@@ -119,7 +119,7 @@ def friction_cycle(trace, k, cylinder=1, n=None):
 # ------------------------------------------------------------------ the table ---
 
 
-def cycle_table(result):
+def cycle_table(result, params=None):
     """Per-cycle rows (dicts) of a transient result, one per whole cycle of its trace.
 
     Columns: cycle-mean speed, rack, pressures, temperatures, torques, fmep, peak
@@ -129,7 +129,12 @@ def cycle_table(result):
     and the mass and energy balances (:func:`add_balance_columns`).  Everything the
     table needs from the model (swept volume, firing offsets, the balances' geometry)
     comes from the result's own model (``result.swept_volume``, ``result.dae``,
-    ``result.balance_spec``), so a changed parameter file takes effect.
+    ``result.balance_spec``), so a changed parameter file takes effect.  ``params``
+    (the run's ParameterSet) is needed only when the result carries no balance spec:
+    the balances are then set up here from ``result.dae`` (a driver need not import
+    the analysis; it adds the balances' outputs with
+    :func:`engine_model.engine.trace_sets.add_balance_outputs`).  Every whole cycle of
+    the trace is a row; a caller wanting at most the requested cycles cuts the list.
     """
     tr = result.trace
     if "time" not in tr:
@@ -187,7 +192,7 @@ def cycle_table(result):
         rows.append(row)
     add_bearing_columns(result, rows)
     add_friction_columns(result, rows)
-    add_balance_columns(result, rows)
+    add_balance_columns(result, rows, params)
     return rows
 
 
@@ -286,9 +291,16 @@ def add_friction_columns(result, rows):
 # ------------------------------------------------------------------ balances ---
 
 
-def add_balance_columns(result, rows):
-    """Mass and energy balance residuals of each cycle (columns; see :mod:`.balances`)."""
+def add_balance_columns(result, rows, params=None):
+    """Mass and energy balance residuals of each cycle (columns; see :mod:`.balances`).
+
+    The result's ``balance_spec``, else one set up from ``result.dae`` and ``params``;
+    without either, no balance columns (the error columns stay NaN).
+    """
     spec = getattr(result, "balance_spec", None)
+    dae = getattr(result, "dae", None)
+    if spec is None and params is not None and dae is not None:
+        spec = balances.prepare(dae, params, result.cylinders)
     if spec is None or not rows:
         return
     tr = result.trace

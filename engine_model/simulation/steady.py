@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
-from engine_model.analysis import balances
 from engine_model.core.constants import RPM
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import Simulator
@@ -34,6 +33,7 @@ from engine_model.cylinder import wall as wall_model
 from engine_model.cylinder.cylinder import WALLS
 from engine_model.engine.assembly import build_engine, cylinder_names, full_load_torque
 from engine_model.engine.test_bed import wall_areas
+from engine_model.engine.trace_sets import add_balance_outputs, balance_layout
 
 
 @dataclass
@@ -47,9 +47,13 @@ class SteadyState:
     converged: bool
     history: list = field(default_factory=list)
     wall_time_s: float = 0.0
+    #: the last cycle's trace (a SimulationResult; what the balances and figures read)
     trace: object = None
-    #: balance residuals of the last cycle (see :mod:`.balances`)
-    balances: dict = field(default_factory=dict)
+    #: the dynamometer engine's flat DAE and its cylinders
+    dae: object = None
+    cylinders: list = field(default_factory=list)
+    #: the rotor inertia [kg m^2] the last cycle ran with (reduced while it is helped along)
+    turbo_inertia: float = math.nan
     #: in-cycle speed offset [rad/s] of a free crank at the start of the cycle (cylinder 1's
     #: firing TDC) from the cycle-mean speed, see :func:`start_speed_offset`
     start_speed_offset: float = 0.0
@@ -184,7 +188,7 @@ def _dyno_model(sim, speed_rpm, fuel):
 
 
 def solve_steady(sim, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
-                 turbo_speedup=20.0, x0=None, log=None, keep_trace=False):
+                 turbo_speedup=20.0, x0=None, log=None):
     """The cycle-periodic operating point at ``speed_rpm`` of the Simulation ``sim``.
 
     Give the load as ``load_fraction`` (of the full-load torque at this speed),
@@ -211,11 +215,12 @@ def solve_steady(sim, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
         fuel = max((bmep + 1.3e5) * swept / n_cylinders / (0.45 * lhv), 1e-5)
     dae = _dyno_model(sim, speed_rpm, fuel)
     J_real = float(dae.info["turbo.J"].start)
-    spec = balances.prepare(dae, params, cylinder_names(dae), turbo_J=J_real)
+    cyl_names = cylinder_names(dae)
+    add_balance_outputs(dae, cyl_names)
     period = 4 * math.pi / (speed_rpm * RPM)
     grid = np.linspace(0.0, period, solver.points_per_cycle)
     outs = _outputs(n_cylinders) + [n for n in dae.x_names]
-    outs += [n for n in spec.names if n not in outs]
+    outs += [n for n in balance_layout(dae, cyl_names).names if n not in outs]
     integ = Simulator(dae, grid, outputs=outs, rtol=solver.rtol, atol=solver.atol,
                       max_num_steps=solver.max_steps_per_cycle)
     x = dict(x0) if x0 else None
@@ -262,15 +267,13 @@ def solve_steady(sim, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
     state = SteadyState(speed_rpm, (load_fraction if load_fraction is not None else
                                     perf["brake_torque_Nm"] / full),
                         fuel, x, {k: perf[k] for k in perf if k not in ("cycle", "turbo_inertia")},
-                        cycle, converged, history, _time.perf_counter() - started,
-                        res if keep_trace else None)
+                        cycle, converged, history, _time.perf_counter() - started, res,
+                        dae=dae, cylinders=cyl_names)
     if res is not None:
         state.start_speed_offset = start_speed_offset(res.t, res["crank.flange.tau"],
                                                       v("crankshaft.total_inertia"))
         # the rotor inertia the last cycle ran with (reduced while the rotor is helped along)
-        spec.turbo_J = J
-        state.balances = balances.cycle_balances(res.__getitem__, res.t, spec,
-                                                 [(res.t[0], res.t[-1])])[0]
+        state.turbo_inertia = J
     return state
 
 

@@ -15,7 +15,6 @@ and interpolated onto whole degrees.
 """
 from __future__ import annotations
 
-import fnmatch
 import math
 import sys
 import time as _time
@@ -23,43 +22,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine_model.analysis import balances
 from engine_model.core.constants import RPM
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import IntegrationError, Simulator
 from engine_model.crank import kinematics as kin
 from engine_model.crank.crankshaft import initial_state as crankshaft_initial_state
 from engine_model.engine.assembly import build_engine, cylinder_names, cylinder_numbers
+from engine_model.engine.trace_sets import LEVELS, add_balance_outputs, trace_outputs
 from engine_model.fuel.fuel_pump import rack_for_fuel
-
-TRACE = ["crank.phi", "crank.w", "governor.rack", "inlet_manifold.p", "inlet_manifold.T",
-         "exhaust_manifold.p", "exhaust_manifold.T", "turbo.w", "compressor.mdot",
-         "compressor.pressure_ratio", "compressor.out_of_map", "turbine.out_of_map",
-         "turbine.mdot", "friction.torque", "friction.fmep", "friction.p_max",
-         "brake.tau_load", "load_fraction.value", "fuel_pump.fuel_cmd.value"]
-PER_CYLINDER = ["p", "T", "torque", "heat_release_rate", "heat_loss_rate", "mass_intake",
-                "mass_exhaust", "fuel_injected_total", "fuel_burnt_total", "work", "heat_loss",
-                "fuel_energy", "enthalpy_intake", "enthalpy_exhaust", "U", "m"]
-#: detailed friction (component ``fric<c>``), traced per cylinder when present in the DAE
-PER_CYLINDER_FRICTION = ["torque", "ring_pack_torque", "skirt_torque", "pra_torque",
-                         "bearings_torque", "big_end_torque", "main_torque", "valve_torque",
-                         "aux_torque", "injection_torque", "shared_aux_torque",
-                         "ring_pack_force", "skirt_force", "ring1_f", "ring1_s", "ring1_h",
-                         "ring1_force", "big_end_alpha", "main_alpha", "phi"]
-
-#: further outputs traced whenever the DAE has them (glob patterns on output names, in this order):
-#: crank-train outputs such as shaft twist and bearing loads
-OPTIONAL_TRACE = [
-    # torsional deformation phi - phi_L of the elastic shafts (crankshaft.py) and, for the chain,
-    # the twist of each throw-to-throw segment; the brake's own speed w_L (Eq. 27b)
-    "coupling.phi_rel", "coupling.tau", "segment*.phi_rel", "load_inertia.w",
-    # bearing loads (Eq. 5-10, crank/bearing_components.py): magnitude and x, y of every
-    # bearing of every cylinder and main journal (the angles follow from x, y), and the crank
-    # acceleration each cylinder's loads used
-    "bearings*.*_total", "bearings*.*_end_[xy]", "bearings*.crank_pin_[xy]",
-    "main_journal*.*_total", "main_journal*.*_[xy]", "bearings*.eps",
-]
-
 
 #: pieces a failed cycle chunk is retried in (720 output intervals: 60 per piece)
 RETRY_PIECES = 12
@@ -207,7 +177,7 @@ class TransientResult:
     the driver leaves it empty.
     """
 
-    trace: dict
+    trace: dict  # per-degree values by name (SI), with "time"
     units: dict
     complete: bool
     reason: str
@@ -221,6 +191,7 @@ class TransientResult:
     failure: dict | None = None
     start: TransientStart | None = None
     cycles: list = field(default_factory=list)
+    trace_level: str = "standard"
 
 
 def _progress(k, n, cycle_row, started, stream=sys.stderr):
@@ -258,6 +229,8 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     that succeeded and ``result.failure`` says where (cycle, crank angle,
     time) and which states were furthest out of their nominal range there.
     """
+    if trace not in LEVELS:
+        raise ValueError(f"trace = {trace!r}: choose one of {', '.join(LEVELS)}")
     started = _time.perf_counter()
     params, solver = sim.parameters, sim.solver
     v = params.value
@@ -265,11 +238,10 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
                               steady=steady, free=free, log=log)
     dae, x, cyl_names = start.dae, dict(start.x0), start.cylinders
     w0 = speed_rpm * RPM
-    outs = _trace_names(dae, cyl_names)
-    seen = set(outs)
-    # what the per-cycle mass and energy balances need traced (see balances.py)
-    spec = balances.prepare(dae, params, cyl_names)
-    outs += [n for n in spec.names if n not in seen]
+    # the enthalpy flows the balances read are output expressions added to the DAE; the
+    # trace level adds to what the cycle table and the balances always need
+    add_balance_outputs(dae, cyl_names)
+    outs = trace_outputs(dae, trace, cyl_names)
     chunks = {n: [] for n in outs + ["time"]}
     t_now, w_now = 0.0, w0
     reason, complete = "completed", True
@@ -327,20 +299,5 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     trace = {n: np.concatenate(chunks[n]) for n in chunks if chunks[n]}
     units = {n: dae.unit(n) for n in outs}
     return TransientResult(trace, units, complete, reason, start.steady, dae, cyl_names, swept,
-                           _time.perf_counter() - started, x, spec, failure, start)
-
-
-def _trace_names(dae, cyl_names):
-    """The outputs traced per degree (the full set), in a stable order."""
-    outs = list(TRACE) + [f"{c}.{q}" for c in cyl_names for q in PER_CYLINDER]
-    nums = cylinder_numbers(cyl_names)
-    outs += [f"inj{c}.m_held" for c in nums]
-    outs += [f"fric{c}.{q}" for c in nums for q in PER_CYLINDER_FRICTION
-             if f"fric{c}.{q}" in dae.outputs]
-    seen = set(outs)
-    for pat in OPTIONAL_TRACE:
-        for n in dae.outputs:
-            if n not in seen and fnmatch.fnmatchcase(n, pat):
-                outs.append(n)
-                seen.add(n)
-    return outs
+                           _time.perf_counter() - started, x, None, failure, start,
+                           trace_level=trace)

@@ -19,6 +19,7 @@ import numpy
 from engine_model.analysis import cycles as cycle_analysis
 from engine_model.core.simulate import IntegrationError
 from engine_model.crank.crankshaft import natural_frequencies
+from engine_model.engine.trace_sets import file_outputs
 from engine_model.output import writers
 from engine_model.output.plots import plot_cycles
 from engine_model.output.staging import Staging
@@ -79,7 +80,8 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
             raise StepFailed(f"{step} of {scenario.origin} could not be integrated "
                              f"(IDAS: {idas_message(err)})") from err
         step = "writing the results"
-        res.cycles = cycle_analysis.cycle_table(res, sim.parameters)[:run.cycles]
+        res.cycles = (cycle_analysis.cycle_table(res, sim.parameters)[:run.cycles]
+                      if res.trace else [])
         summary = _summary(scenario, sim, res)
         for w in summary["warnings"]:
             if log:
@@ -105,10 +107,7 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
 
 
 def _summary(scenario, sim, res):
-    run = scenario.run
-    engine_time = float(res.trace["time"][-1]) if res.trace else 0.0
-    summary = cycle_analysis.summarise(res.cycles, run.initial_speed_rpm, engine_time,
-                                       res.complete, res.reason, res.failure)
+    summary = cycle_analysis.summarise(res, res.cycles)
     summary["scenario"] = str(scenario.origin)
     summary["sets"] = list(scenario.sets)
     summary["models"] = sim.options.as_dict()
@@ -133,8 +132,9 @@ def _write(folder, scenario, res, summary):
         writers.write_cycles_csv(res.cycles, folder / "cycles.csv")
     if "json" in formats:
         writers.write_json(res.cycles, folder / "cycles.json")
-    if res.trace:
-        write_trace(res, folder / "trace.h5")
+    if res.trace and res.trace_level != "none":
+        write_trace(res, folder / "trace.h5",
+                    names=file_outputs(res.dae, res.trace_level, res.cylinders))
     if "png" in formats:
         plot_cycles(res.cycles, folder, title=scenario.description)
 

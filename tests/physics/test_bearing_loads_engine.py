@@ -267,7 +267,7 @@ def test_per_cycle_maximum_follows_the_peak_pressure(runs):
     print("\nper cycle [max kN, deg after firing TDC, where, loading rate kN/s]:")
     for e in summary:
         print(json.dumps(e))
-    from engine_model.analysis.bearing_analysis import max_loading_rate
+    from engine_model.analysis.cycles import max_loading_rate
 
     rate, cycle, bearing = max_loading_rate(rows)
     print(f"maximum loading rate over cycles 1-{CYCLES}: {rate:.1f} kN/s ({bearing}, cycle {cycle};"

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-from engine_model.analysis.cycles import cycle_table
 
+from engine_model.analysis.cycles import cycle_table
 from engine_model.core.constants import RPM
 from engine_model.engine.assembly import full_load_torque
 from engine_model.parameters import load_parameter_set
@@ -46,7 +46,7 @@ def test_short_load_step_transient(params, sim, steady_10):
     res = sim.transient(speed_rpm=SPEED, load_initial=0.10, load_profile=lambda t: 0.75,
                         cycles=5, steady=steady_10, log=lambda m: None)
     assert res.complete
-    rows = cycle_table(res, params)
+    rows = cycle_table(res)[:5]
     assert len(rows) >= 4
     speeds = [r["speed_rpm"] for r in rows]
     assert speeds[0] < SPEED and min(speeds) < SPEED - 10.0  # the speed droops

@@ -188,8 +188,12 @@ def cmd_full_load(args):
 
 def cmd_params(args):
     params = load_parameter_set()
-    text = params.search_text(args.pattern)
-    print(text)
+    rows = params.search(args.pattern) if args.pattern else params.table()
+    if not rows:
+        raise ValueError(f"params {args.pattern!r}: no parameter name or meaning matches "
+                         "(try a part of a name, e.g. 'chen_flynn', or a glob, 'friction.*')")
+    print(params.format_table(rows))
+    print(f"{len(rows)} parameter(s); values and units in SI, as --set takes them")
     return 0
 
 

@@ -299,6 +299,8 @@ def add_balance_columns(result, rows, params=None):
     """
     spec = getattr(result, "balance_spec", None)
     dae = getattr(result, "dae", None)
+    if params is None:
+        params = getattr(result, "parameters", None)
     if spec is None and params is not None and dae is not None:
         spec = balances.prepare(dae, params, result.cylinders)
     if spec is None or not rows:

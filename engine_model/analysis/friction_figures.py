@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from engine_model.friction import defaults as _fd
+from engine_model.friction import params as _fd
 from engine_model.friction import total
 
 #: component -> variable name of its torque

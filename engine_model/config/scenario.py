@@ -499,8 +499,7 @@ def _build(raw, path, origin, lines, base_dir, sets=(), set_overrides=None, set_
     try:
         models = ModelOptions.from_mapping({**values["models"][0], "cylinders_active": active})
     except OptionError as err:
-        key = str(err).split(" ", 1)[0]
-        P.add(key, str(err)[len(key):].lstrip(" =:"))
+        P.add(str(err).split(" ", 1)[0], str(err))
         P.raise_if_any()
     engine = EngineOptions(path=engine_path, cylinders_active=active, as_written=written)
     return Scenario(path=path, origin=origin, description=description, run=run,

@@ -13,7 +13,8 @@ class SolverSettings:
     more ends cleanly with its partial results); ``output_step_deg``: crank-angle
     step of the per-degree trace (720 / step must be a whole number);
     ``steady_max_cycles`` / ``steady_tol``: cycles allowed for a steady state and
-    the relative cycle-to-cycle change that accepts it.
+    the relative cycle-to-cycle change that accepts it; ``steady_max_steps_per_cycle``
+    its IDAS step limit per cycle.
     """
 
     rtol: float = 1e-6
@@ -22,6 +23,8 @@ class SolverSettings:
     output_step_deg: float = 1.0
     steady_max_cycles: int = 40
     steady_tol: float = 2e-4
+    #: IDAS steps allowed per cycle of the steady state (it starts from rough guesses)
+    steady_max_steps_per_cycle: int = 100000
 
     def __post_init__(self):
         checks = {"rtol": (self.rtol, 0.0, 0.1), "atol": (self.atol, 0.0, 1.0),
@@ -30,7 +33,7 @@ class SolverSettings:
         for key, (val, lo, hi) in checks.items():
             if not lo < float(val) <= hi:
                 raise ValueError(f"solver setting {key} = {val!r} must lie in ({lo:g}, {hi:g}]")
-        for key in ("max_steps_per_cycle", "steady_max_cycles"):
+        for key in ("max_steps_per_cycle", "steady_max_cycles", "steady_max_steps_per_cycle"):
             val = getattr(self, key)
             if isinstance(val, bool) or not isinstance(val, int) or val < 1:
                 raise ValueError(f"solver setting {key} = {val!r} must be a whole number >= 1")

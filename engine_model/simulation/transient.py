@@ -192,6 +192,8 @@ class TransientResult:
     start: TransientStart | None = None
     cycles: list = field(default_factory=list)
     trace_level: str = "standard"
+    #: the ParameterSet the run used (what the analysis reads geometry and LHV from)
+    parameters: object = None
 
 
 def _progress(k, n, cycle_row, started, stream=sys.stderr):
@@ -229,8 +231,9 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     that succeeded and ``result.failure`` says where (cycle, crank angle,
     time) and which states were furthest out of their nominal range there.
     """
-    if trace not in LEVELS:
-        raise ValueError(f"trace = {trace!r}: choose one of {', '.join(LEVELS)}")
+    level = trace
+    if level not in LEVELS:
+        raise ValueError(f"trace = {level!r}: choose one of {', '.join(LEVELS)}")
     started = _time.perf_counter()
     params, solver = sim.parameters, sim.solver
     v = params.value
@@ -241,7 +244,7 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     # the enthalpy flows the balances read are output expressions added to the DAE; the
     # trace level adds to what the cycle table and the balances always need
     add_balance_outputs(dae, cyl_names)
-    outs = trace_outputs(dae, trace, cyl_names)
+    outs = trace_outputs(dae, level, cyl_names)
     chunks = {n: [] for n in outs + ["time"]}
     t_now, w_now = 0.0, w0
     reason, complete = "completed", True
@@ -300,4 +303,4 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     units = {n: dae.unit(n) for n in outs}
     return TransientResult(trace, units, complete, reason, start.steady, dae, cyl_names, swept,
                            _time.perf_counter() - started, x, None, failure, start,
-                           trace_level=trace)
+                           trace_level=level, parameters=params)

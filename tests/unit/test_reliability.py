@@ -172,7 +172,8 @@ def _balances_with(res, change):
     tr = dict(res.trace)
     change(tr)
     spans = [cycle_span(tr, k) for k in range(1, complete_cycles(tr) + 1)]
-    return balances.cycle_balances(tr.__getitem__, tr["time"], res.balance_spec, spans)
+    spec = res.balance_spec or balances.prepare(res.dae, res.parameters, res.cylinders)
+    return balances.cycle_balances(tr.__getitem__, tr["time"], spec, spans)
 
 
 def test_balances_fail_when_a_term_is_missing(engine):

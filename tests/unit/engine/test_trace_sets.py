@@ -16,7 +16,7 @@ from engine_model.core.flatten import flatten
 from engine_model.engine import trace_sets as ts
 from engine_model.engine.assembly import build_engine, cylinder_names
 from engine_model.engine.options import ModelOptions
-from engine_model.parameters.parameter_set import load_parameter_set
+from engine_model.parameters import load_parameter_set
 
 
 @pytest.fixture(scope="module", params=["mean_fmep", "detailed"])

@@ -4,6 +4,13 @@ Long physics runs carry the ``slow`` marker.  They are not skipped silently:
 the default run deselects them and says so at the end of the session
 (``pytest -m slow`` or ``pytest --run-slow`` runs them).
 """
+import os
+from pathlib import Path
+
+# compiled model functions (engine_model.core.compiled) are cached here across test runs
+os.environ.setdefault("ENGINE_MODEL_CACHE_DIR",
+                      str(Path(__file__).resolve().parent.parent / ".pytest_cache"
+                          / "engine_model_compiled"))
 
 
 def pytest_addoption(parser):

@@ -14,6 +14,7 @@ import time as _time
 import casadi as ca
 import numpy as np
 
+from engine_model.core import compiled as _compiled
 from engine_model.core.dae import FlatDAE, _vc
 from engine_model.core.results import SimulationResult
 
@@ -67,25 +68,26 @@ class _InterruptWatch:
 
 
 def build_integrator(dae: FlatDAE, t_grid, *, rtol=1e-8, atol=1e-10, max_num_steps=100000,
-                     options=None, name="idas"):
-    """IDAS integrator in scaled variables; returns (Function, x_nominal, z_nominal)."""
+                     options=None, name="idas", compiled="auto", cse=True, stats=None):
+    """IDAS integrator in scaled variables; returns (Function, x_nominal, z_nominal).
+
+    ``compiled``: ``"auto"`` (default) runs the residual and its Jacobian as compiled C
+    (:mod:`engine_model.core.compiled`, cached on disk) when a C compiler works, else
+    in CasADi's virtual machine with a one-line notice; ``True`` requires compiled
+    code; ``False`` (or ``ENGINE_MODEL_COMPILE=0``) never compiles.  ``cse`` applies
+    ``casadi.cse`` to the residual expressions first (it only merges repeated
+    subexpressions: the results agree to round-off).  ``stats``, a dict, receives
+    build timings.
+    """
     t_grid = np.asarray(t_grid, dtype=float)
-    nx, nz = len(dae.x), len(dae.z)
     xn, zn = dae.nominal(dae.x_names), dae.nominal(dae.z_names)
-    t = ca.SX.sym("t")
-    xs = ca.SX.sym("xs", nx)
-    zs = ca.SX.sym("zs", nz)
-    p = ca.SX.sym("p", len(dae.p))
-    u = ca.SX.sym("u", len(dae.u))
-    f = dae.function()
-    ode, alg = f(t, xs * xn, zs * zn, p, u)
-    problem = {"t": t, "x": xs, "p": p, "u": u, "ode": ode / xn}
-    if nz:
-        problem.update(z=zs, alg=alg)
+    f = _compiled.residual_function(dae, xn, zn, cse=cse)
+    point = [float(t_grid[0]), dae.x0() / xn, dae.z0() / zn, dae.p0(), dae.u0()]
+    f = _compiled.maybe_compiled(f, point, compiled, stats=stats)
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_num_steps),
             "linear_solver": LINEAR_SOLVER}
     opts.update(options or {})
-    F = ca.integrator(name, "idas", problem, float(t_grid[0]), t_grid[1:], opts)
+    F = ca.integrator(name, "idas", f, float(t_grid[0]), t_grid[1:], opts)
     return F, xn, zn
 
 
@@ -98,14 +100,15 @@ class Simulator:
     """
 
     def __init__(self, dae: FlatDAE, t_grid, *, outputs=None, rtol=1e-8, atol=1e-10,
-                 max_num_steps=100000, options=None):
+                 max_num_steps=100000, options=None, compiled="auto", cse=True):
         self.dae = dae
         self.t_grid = np.asarray(t_grid, dtype=float)
         if self.t_grid.ndim != 1 or self.t_grid.size < 2 or np.any(np.diff(self.t_grid) <= 0):
             raise ValueError("t_grid must be a strictly increasing array of at least two times")
         self.F, self.xn, self.zn = build_integrator(dae, self.t_grid, rtol=rtol, atol=atol,
                                                     max_num_steps=max_num_steps,
-                                                    options=options)
+                                                    options=options, compiled=compiled,
+                                                    cse=cse)
         self.names = dae.select(outputs)
         n = self.t_grid.size
         self.fout = dae.output_function(self.names).map(n)
@@ -145,7 +148,8 @@ class Simulator:
 
 
 def simulate(dae: FlatDAE, t_grid, *, x0=None, z0=None, p=None, u=None, outputs=None,
-             rtol=1e-8, atol=1e-10, max_num_steps=100000, options=None) -> SimulationResult:
+             rtol=1e-8, atol=1e-10, max_num_steps=100000, options=None,
+             compiled="auto") -> SimulationResult:
     """Integrate ``dae`` and return every requested variable on ``t_grid``.
 
     ``x0``/``z0``/``p`` are dicts by name (or full vectors); ``u`` is a dict of
@@ -153,7 +157,7 @@ def simulate(dae: FlatDAE, t_grid, *, x0=None, z0=None, p=None, u=None, outputs=
     ``outputs`` is a list of names or glob patterns; default: all variables.
     """
     sim = Simulator(dae, t_grid, outputs=outputs, rtol=rtol, atol=atol,
-                    max_num_steps=max_num_steps, options=options)
+                    max_num_steps=max_num_steps, options=options, compiled=compiled)
     return sim.run(x0=x0, z0=z0, p=p, u=u)
 
 

@@ -1,0 +1,351 @@
+"""The integrator's model functions as compiled C, cached on disk.
+
+What is compiled
+    The scaled residual ``res(t, xs, zs, p, u) -> (ode, alg, quad, zero)`` (after
+    ``casadi.cse``) and its full Jacobian ``jac_res``.  CasADi writes both to one C
+    file (:class:`casadi.CodeGenerator`), the system C compiler makes a shared
+    library of it, and ``casadi.external("res", library)`` loads it.  IDAS calls
+    ``res`` for residuals and ``jac_res`` for its Newton matrix: an external
+    function finds its Jacobian in its library by the name ``jac_<name>``
+    (``External::has_jacobian``), its forward and reverse derivatives by
+    ``fwd<n>_<name>`` and ``adj<n>_<name>``.
+
+Derivatives (Newton matrix, forward / adjoint sensitivities)
+    The library holds no ``fwd1_res`` / ``adj1_res``: when an external function
+    has forward mode, CasADi builds the IDAS Newton matrix from forward
+    directional derivatives (measured: it then ignored ``jac_res``, ran slower
+    than the virtual machine and took other steps).  Without them, every
+    derivative of ``res`` (Newton matrix, sensitivity right-hand sides
+    ``J v``, adjoint ``J^T w``) goes through the compiled ``jac_res``.  IDAS's
+    sensitivity integrators differentiate once more (``jtimesF`` of the forward
+    sensitivity system), i.e. they need derivatives of ``jac_res``: those are
+    the SX functions ``jac_res.forward(1)`` / ``.reverse(1)``, run in CasADi's
+    virtual machine, handed to the external ``jac_res`` through CasADi's function
+    cache (``jacobian_options={"cache": ...}``; a cached derivative is found by
+    name before the library is asked).  CasADi consults that cache only when
+    the library has functions of those names, so it holds NaN-returning stubs
+    ``fwd1_jac_res`` / ``adj1_jac_res``; the cached SX functions shadow them
+    (they are kept alive for the process), and a stub that ran anyway would
+    poison the result loudly rather than silently.
+
+Why code generation + ``external`` rather than the integrator's ``jit`` option
+    The ``jit`` option compiles again in every process (and writes its
+    artefacts to temporary names); there is no on-disk reuse.  Generating the
+    source ourselves lets the library be keyed, checksummed, shared between
+    processes and loaded in well under a second.
+
+Cache
+    Directory ``$ENGINE_MODEL_CACHE_DIR`` or ``~/.cache/engine_model/compiled``.
+    Key: sha256 of the generated C source (which encodes the expressions and
+    sparsities), the compiler command and flags, the CasADi version and the
+    platform.  Entry ``<key>.so`` with sidecar ``<key>.sha256`` (checksum of the
+    library).  Both are written under temporary names in the same directory and
+    renamed into place (sidecar first), so parallel processes never see a half
+    written file; two processes building the same key at once both compile and
+    the last rename wins (the files are equivalent).  On load the checksum is
+    verified, the library loaded and ``res`` and ``jac_res`` compared with the
+    uncompiled functions at one point; an entry that fails any of this is
+    reported in one line on stderr, deleted and rebuilt.
+
+Fallback
+    Without a working C compiler (``$CC`` or ``gcc`` not found, or compilation
+    failing) ``build_integrator(..., compiled="auto")`` goes on with the
+    uncompiled functions and prints one notice per process on stderr.
+    ``ENGINE_MODEL_COMPILE=0`` forces the uncompiled path.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+import time as _time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+#: Compiler flags.  -O1 measured against -O2/-O3 on the six-cylinder engine (see the
+#: report in the commit introducing this module): the run-time gain beyond -O1 is small
+#: and the build time grows.
+DEFAULT_FLAGS = ("-O1", "-fPIC", "-shared")
+ENV_CACHE_DIR = "ENGINE_MODEL_CACHE_DIR"
+ENV_COMPILE = "ENGINE_MODEL_COMPILE"
+NAME = "res"
+#: Version of what a library holds (res, jac_res, the stubs); part of the cache key.
+SCHEME = "res+jac_res+jac-stubs/3"
+
+#: Functions that must stay alive while externals use them from their caches (CasADi's
+#: function cache holds weak references).
+_KEEP: list = []
+_NOTICES: set = set()
+_FRESH = [0]
+
+
+class CompileError(RuntimeError):
+    """No working C compiler, or compiling / loading the generated code failed."""
+
+
+def cache_dir(path=None) -> Path:
+    d = Path(path or os.environ.get(ENV_CACHE_DIR) or Path.home() / ".cache" / "engine_model"
+             / "compiled")
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def compile_disabled() -> bool:
+    return os.environ.get(ENV_COMPILE, "").strip().lower() in ("0", "false", "no", "off")
+
+
+def notice(message: str, once=True):
+    """One line on stderr; with ``once``, only the first time in the process."""
+    if not once or message not in _NOTICES:
+        _NOTICES.add(message)
+        print(f"engine_model: {message}", file=sys.stderr, flush=True)
+
+
+def compiler_command():
+    """The C compiler as an argv list: ``$CC`` (may carry flags) or ``gcc``."""
+    cc = os.environ.get("CC") or "gcc"
+    argv = shlex.split(cc)
+    if not argv:
+        raise CompileError("CC is empty")
+    exe = shutil.which(argv[0])
+    if exe is None:
+        raise CompileError(f"C compiler '{argv[0]}' not found"
+                           + (" (from $CC)" if os.environ.get("CC") else " on PATH"))
+    return [exe] + argv[1:]
+
+
+def residual_function(dae, xn, zn, *, cse=True) -> ca.Function:
+    """SX Function (t, xs, zs, p, u) -> (ode, alg, quad, zero) in scaled variables."""
+    nx, nz = len(dae.x), len(dae.z)
+    t = ca.SX.sym("t")
+    xs = ca.SX.sym("xs", nx)
+    zs = ca.SX.sym("zs", nz)
+    p = ca.SX.sym("p", len(dae.p))
+    u = ca.SX.sym("u", len(dae.u))
+    ode, alg = dae.function()(t, xs * ca.DM(xn), zs * ca.DM(zn), p, u)
+    ode = ode / ca.DM(xn)
+    if cse:
+        both = ca.cse(ca.vertcat(ode, alg))
+        ode, alg = both[:nx], both[nx:]
+    empty = ca.SX(0, 1)
+    return ca.Function(NAME, [t, xs, zs, p, u], [ode, alg, empty, empty],
+                       ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+
+
+def _nan_stub(g: ca.Function) -> ca.Function:
+    args = [ca.SX.sym(g.name_in(i), g.sparsity_in(i)) for i in range(g.n_in())]
+    outs = [ca.SX.nan(g.sparsity_out(i)) for i in range(g.n_out())]
+    return ca.Function(g.name(), args, outs, g.name_in(), g.name_out())
+
+
+def generate_source(f: ca.Function) -> str:
+    """C source of ``f``, ``jac_<f>`` and the NaN stubs ``fwd1_jac_<f>`` / ``adj1_jac_<f>``."""
+    jac = f.jacobian()
+    cg = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
+    cg.add(f)
+    cg.add(jac)
+    cg.add(_nan_stub(jac.forward(1)))
+    cg.add(_nan_stub(jac.reverse(1)))
+    return cg.dump()
+
+
+def fingerprint(f: ca.Function) -> str:
+    """What the cache is keyed on: ``f.serialize()``, which encodes its expressions.
+
+    Measured on the six-cylinder engine: serialising and hashing takes 0.04 s,
+    generating the C source of res and jac_res 1.0 s; the source follows from the
+    serialised function, the CasADi version and :data:`SCHEME`, all in the key.
+    """
+    return f.serialize()
+
+
+def cache_key(fp: str, cc, flags) -> str:
+    h = hashlib.sha256()
+    for part in (fp, SCHEME, "\0".join(cc), "\0".join(flags), ca.__version__, platform.platform(),
+                 platform.machine(), sys.implementation.cache_tag or ""):
+        h.update(part.encode())
+        h.update(b"\0\1")
+    return h.hexdigest()[:40]
+
+
+def _sha256(path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _compile(source, so_path: Path, cc, flags):
+    """Compile to a temporary name in the cache directory, then rename into place."""
+    d = so_path.parent
+    fd, c_tmp = tempfile.mkstemp(prefix=".build-", suffix=".c", dir=d)
+    so_tmp = c_tmp[:-2] + ".so"
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(source)
+        cmd = list(cc) + list(flags) + [c_tmp, "-o", so_tmp, "-lm"]
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+        except OSError as err:
+            raise CompileError(f"cannot run the C compiler: {err}") from err
+        if proc.returncode != 0:
+            msg = (proc.stderr or proc.stdout).strip().splitlines()
+            raise CompileError(f"C compiler failed ({cmd[0]}, exit {proc.returncode}): "
+                               + (msg[0] if msg else "no message"))
+        digest = _sha256(so_tmp)
+        side_tmp = so_tmp + ".sha256"
+        with open(side_tmp, "w") as fh:
+            fh.write(digest + "\n")
+        os.replace(side_tmp, so_path.with_suffix(".sha256"))
+        os.replace(so_tmp, so_path)
+    finally:
+        for p in (c_tmp, so_tmp, so_tmp + ".sha256"):
+            try:
+                os.unlink(p)
+            except FileNotFoundError:
+                pass
+
+
+def _probe(so_path: Path):
+    """Open the library in a child process first: a damaged library (a truncated one,
+    say) can kill the process that opens it (SIGBUS) instead of failing to load."""
+    proc = subprocess.run([sys.executable, "-c", "import ctypes, sys; ctypes.CDLL(sys.argv[1])",
+                           str(so_path)], capture_output=True, text=True, timeout=120)
+    if proc.returncode != 0:
+        lines = proc.stderr.strip().splitlines()
+        why = lines[-1] if lines else f"exit status {proc.returncode}"
+        raise RuntimeError(why)
+
+
+def _load(f: ca.Function, so_path: Path) -> ca.Function:
+    """External ``res`` from the library; its ``jac_res`` gets SX derivatives by cache.
+
+    The library is opened under a new hard-linked name (removed right after): the
+    dynamic loader hands back an already loaded library of the same name, so a
+    rebuilt entry would otherwise not be seen in this process.  A link to an
+    unchanged file is the same file, and the loader maps it only once.
+    """
+    _FRESH[0] += 1
+    link = f"{so_path}.{os.getpid()}.{_FRESH[0]}.so"
+    try:
+        os.link(so_path, link)
+    except OSError:
+        shutil.copyfile(so_path, link)
+    try:
+        jac = f.jacobian()
+        fwd, adj = jac.forward(1), jac.reverse(1)
+        ext = ca.external(f.name(), link,
+                          {"jacobian_options": {"cache": {fwd.name(): fwd, adj.name(): adj}}})
+    finally:
+        os.unlink(link)
+    _KEEP.extend([fwd, adj, ext])
+    return ext
+
+
+def _close(a, b, what):
+    a, b = np.array(ca.densify(a), dtype=float), np.array(ca.densify(b), dtype=float)
+    scale = max(np.max(np.abs(np.nan_to_num(b)), initial=0.0), 1e-300)
+    if a.shape != b.shape or not np.allclose(a, b, rtol=1e-9, atol=1e-9 * scale,
+                                             equal_nan=True):
+        raise CompileError(f"{what} differs from the uncompiled function")
+
+
+def _self_check(f: ca.Function, ext: ca.Function, point):
+    """Compare the loaded ``res`` and ``jac_res`` with the uncompiled ones at one point."""
+    args = [ca.DM(a) for a in point]
+    ref, got = f.call(args), ext.call(args)
+    for i, (r, g) in enumerate(zip(ref, got)):
+        _close(g, r, f"output '{f.name_out(i)}'")
+    jref, jgot = f.jacobian(), ext.jacobian()
+    if jgot.class_name() != "External":
+        raise CompileError(f"jac_{f.name()} is not taken from the library")
+    for i, (r, g) in enumerate(zip(jref.call(args + ref), jgot.call(args + ref))):
+        _close(g, r, f"'{jref.name_out(i)}'")
+
+
+def _discard(so_path: Path, why: str):
+    notice(f"compiled model cache entry {so_path} {why}; deleting and rebuilding it",
+           once=False)
+    for p in (so_path, so_path.with_suffix(".sha256")):
+        try:
+            p.unlink()
+        except FileNotFoundError:
+            pass
+
+
+def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=None,
+                      stats=None) -> ca.Function:
+    """``f`` (and its Jacobian) as compiled code, from the cache or freshly built.
+
+    ``point`` is a list of input values (t, xs, zs, p, u) for the self-check.
+    ``stats`` (a dict) receives timings and whether the entry was built.
+    Raises :class:`CompileError` when no compiler works.
+    """
+    stats = {} if stats is None else stats
+    cc = compiler_command()
+    flags = tuple(flags)
+    started = _time.perf_counter()
+    key = cache_key(fingerprint(f), cc, flags)
+    stats["key_s"] = _time.perf_counter() - started
+    so_path = cache_dir(directory) / f"{key}.so"
+    stats["library"] = str(so_path)
+    for _attempt in range(2):
+        if not so_path.exists() or not so_path.with_suffix(".sha256").exists():
+            t0 = _time.perf_counter()
+            source = generate_source(f)
+            stats["codegen_s"] = _time.perf_counter() - t0
+            t0 = _time.perf_counter()
+            _compile(source, so_path, cc, flags)
+            stats["compile_s"] = _time.perf_counter() - t0
+            stats["built"] = True
+        t0 = _time.perf_counter()
+        try:
+            stored = so_path.with_suffix(".sha256").read_text().strip()
+        except OSError:
+            stored = ""
+        if _sha256(so_path) != stored:
+            _discard(so_path, "has a wrong checksum")
+            continue
+        try:
+            _probe(so_path)
+            ext = _load(f, so_path)
+        except RuntimeError as err:
+            _discard(so_path, f"fails to load ({str(err).strip().splitlines()[-1][:120]})")
+            continue
+        try:
+            _self_check(f, ext, point)
+        except (CompileError, RuntimeError) as err:
+            _discard(so_path, f"fails its self-check ({err})")
+            continue
+        stats["load_s"] = _time.perf_counter() - t0
+        return ext
+    raise CompileError(f"the rebuilt library {so_path.name} is still unusable")
+
+
+def maybe_compiled(f: ca.Function, point, compiled="auto", *, flags=DEFAULT_FLAGS,
+                   directory=None, stats=None) -> ca.Function:
+    """``f`` compiled if asked and possible, else ``f`` itself.
+
+    ``compiled``: ``"auto"`` (compile when a compiler works, else a notice and ``f``),
+    ``True`` (compile, raise :class:`CompileError` on failure), ``False`` (``f``).
+    ``ENGINE_MODEL_COMPILE=0`` in the environment means ``False``.
+    """
+    if compiled not in ("auto", True, False):
+        raise ValueError(f"compiled must be 'auto', True or False, not {compiled!r}")
+    if compiled is False or compile_disabled():
+        return f
+    try:
+        return compiled_function(f, point, flags=flags, directory=directory, stats=stats)
+    except CompileError as err:
+        if compiled is True:
+            raise
+        notice(f"model functions not compiled ({err}); using CasADi's virtual machine")
+        return f

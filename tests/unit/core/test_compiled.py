@@ -1,0 +1,228 @@
+"""Compiled model functions (engine_model.core.compiled): agreement, cache, fallback.
+
+The small models compile in about a second into a temporary cache directory; the
+six-cylinder test (slow: its first build takes about a minute) uses the shared test
+cache of tests/conftest.py, so a warm run only loads the library.
+"""
+import math
+import os
+import shutil
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from engine_model.core import compiled
+from engine_model.core.flatten import flatten
+from engine_model.core.simulate import Simulator, build_integrator
+from engine_model.engine.test_bed import cycle_period, single_cylinder
+from engine_model.studies.demo import torsional_chain
+
+CLOSED = dict(valves=False, heat_transfer=False, walls=False, co_equilibrium=False)
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    d = tmp_path / "cache"
+    monkeypatch.setenv(compiled.ENV_CACHE_DIR, str(d))
+    monkeypatch.delenv(compiled.ENV_COMPILE, raising=False)
+    monkeypatch.setattr(compiled, "_NOTICES", set())
+    return d
+
+
+@pytest.fixture(scope="module")
+def cylinder():
+    """A closed cylinder: 18 states and its temperature as algebraic variable."""
+    dae = flatten(single_cylinder(**CLOSED))
+    assert dae.z_names == ["cyl.T"]
+    return dae, np.linspace(0.0, 0.4 * cycle_period(1180.0), 41)
+
+
+def _run(dae, grid, **kw):
+    sim = Simulator(dae, grid, rtol=1e-6, atol=1e-8, **kw)
+    res = sim.run()
+    return np.array([res[n] for n in res.names]), sim
+
+
+def _assert_close(a, b, rtol=1e-9):
+    scale = np.maximum(np.max(np.abs(b), axis=1, keepdims=True), 1e-300)
+    assert np.max(np.abs(a - b) / scale) <= rtol
+
+
+def _replace(path, data):
+    """Damage a file the way another process would: a new file renamed over it.
+
+    (Writing into a library that this process has loaded would crash it: the
+    cache itself only ever renames finished files into place.)
+    """
+    tmp = path.with_name(path.name + ".damage")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def _entry(cache_dir):
+    (so,) = list(cache_dir.glob("*.so"))
+    return so, so.with_suffix(".sha256")
+
+
+def test_compiled_and_uncompiled_paths_agree_on_a_dae_with_algebraic_variables(cylinder, cache):
+    dae, grid = cylinder
+    stats = {}
+    build_integrator(dae, grid, compiled=True, stats=stats)
+    assert stats["built"] and os.path.exists(stats["library"])
+    y_c, sim = _run(dae, grid, compiled=True)
+    y_vm, _ = _run(dae, grid, compiled=False)
+    y_plain, _ = _run(dae, grid, compiled=False, cse=False)
+    _assert_close(y_c, y_vm)
+    _assert_close(y_vm, y_plain)
+    # one library per model, reused
+    assert len(list(cache.glob("*.so"))) == 1
+    stats = {}
+    build_integrator(dae, grid, compiled=True, stats=stats)
+    assert "built" not in stats
+
+
+def test_compiled_jacobian_is_taken_from_the_library(cylinder, cache):
+    dae, grid = cylinder
+    xn, zn = dae.nominal(dae.x_names), dae.nominal(dae.z_names)
+    f = compiled.residual_function(dae, xn, zn)
+    point = [0.0, dae.x0() / xn, dae.z0() / zn, dae.p0(), dae.u0()]
+    ext = compiled.compiled_function(f, point)
+    assert ext.class_name() == "External"
+    assert ext.jacobian().class_name() == "External"
+
+
+@pytest.mark.parametrize("damage", ["overwrite", "truncate_and_rehash", "stale_checksum"])
+def test_a_damaged_cache_entry_is_detected_and_rebuilt(cylinder, cache, capfd, damage):
+    dae, grid = cylinder
+    y_ref, _ = _run(dae, grid, compiled=False)
+    build_integrator(dae, grid, compiled=True)
+    so, side = _entry(cache)
+    if damage == "overwrite":
+        _replace(so, b"not a shared library")
+        why = "wrong checksum"
+    elif damage == "truncate_and_rehash":
+        data = so.read_bytes()
+        _replace(so, data[: len(data) // 3])
+        _replace(side, (compiled._sha256(so) + "\n").encode())
+        why = "fails to load"
+    else:
+        _replace(side, b"0" * 64 + b"\n")
+        why = "wrong checksum"
+    capfd.readouterr()
+    stats = {}
+    y, _ = _run(dae, grid, compiled=True)
+    build_integrator(dae, grid, compiled=True, stats=stats)
+    err = capfd.readouterr().err
+    assert why in err and "deleting and rebuilding" in err and so.name in err
+    assert compiled._sha256(so) == side.read_text().strip()
+    _assert_close(y, y_ref)
+
+
+def test_an_entry_holding_another_model_fails_its_self_check_and_is_rebuilt(cylinder, cache,
+                                                                            capfd):
+    dae, grid = cylinder
+    chain = flatten(torsional_chain(J=[0.35, 0.35], k=[5e6, 5e5], d=10.0))
+    other = cache.parent / "other"
+    stats_other = {}
+    compiled.compiled_function(compiled.residual_function(chain, chain.nominal(chain.x_names),
+                                                          np.zeros(0)),
+                               [0.0, np.ones(4), np.zeros(0), np.zeros(0), np.zeros(0)],
+                               directory=other, stats=stats_other)
+    # the cylinder's key, never loaded in this process, holding the chain's library
+    xn, zn = dae.nominal(dae.x_names), dae.nominal(dae.z_names)
+    f = compiled.residual_function(dae, xn, zn)
+    key = compiled.cache_key(compiled.fingerprint(f), compiled.compiler_command(),
+                             compiled.DEFAULT_FLAGS)
+    cache.mkdir(parents=True, exist_ok=True)
+    so = cache / f"{key}.so"
+    shutil.copy(stats_other["library"], so)
+    _replace(so.with_suffix(".sha256"), (compiled._sha256(so) + "\n").encode())
+    capfd.readouterr()
+    point = [0.0, dae.x0() / xn, dae.z0() / zn, dae.p0(), dae.u0()]
+    stats = {}
+    ext = compiled.compiled_function(f, point, stats=stats)
+    err = capfd.readouterr().err
+    assert "fails its self-check" in err and stats["built"]
+    compiled._self_check(f, ext, point)
+
+
+@pytest.mark.parametrize("how", ["CC", "PATH", "failing"])
+def test_without_a_working_compiler_the_run_goes_on_uncompiled_with_a_notice(
+        cylinder, cache, capfd, monkeypatch, tmp_path, how):
+    dae, grid = cylinder
+    y_ref, _ = _run(dae, grid, compiled=False)
+    if how == "CC":
+        monkeypatch.setenv("CC", "/nonexistent/cc")
+        expect = "C compiler '/nonexistent/cc' not found (from $CC)"
+    elif how == "PATH":
+        monkeypatch.delenv("CC", raising=False)
+        empty = tmp_path / "empty_bin"
+        empty.mkdir()
+        monkeypatch.setenv("PATH", str(empty))
+        expect = "C compiler 'gcc' not found on PATH"
+    else:
+        monkeypatch.setenv("CC", shutil.which("false"))
+        expect = "C compiler failed"
+    capfd.readouterr()
+    y, _ = _run(dae, grid)
+    y2, _ = _run(dae, grid)
+    err = capfd.readouterr().err
+    assert expect in err and "using CasADi's virtual machine" in err
+    assert err.count("engine_model:") == 1  # once per process
+    np.testing.assert_array_equal(y, y_ref)
+    np.testing.assert_array_equal(y2, y_ref)
+    with pytest.raises(compiled.CompileError):
+        build_integrator(dae, grid, compiled=True)
+    assert not list(cache.glob("*.so"))
+
+
+def test_environment_switch_forces_the_uncompiled_path(cylinder, cache, monkeypatch):
+    dae, grid = cylinder
+    monkeypatch.setenv(compiled.ENV_COMPILE, "0")
+    stats = {}
+    build_integrator(dae, grid, compiled=True, stats=stats)
+    assert stats == {} and not cache.exists()
+
+
+def test_forward_and_adjoint_sensitivities_through_compiled_code_match_finite_differences(
+        cache):
+    dae = flatten(torsional_chain(J=[0.35, 0.35], k=[5e6, 5e5], d=10.0), free=["mass2.J"])
+    t = np.linspace(0.0, 0.02, 11)
+    stats = {}
+    F, xn, zn = build_integrator(dae, t, rtol=1e-10, atol=1e-12, compiled=True, stats=stats)
+    assert stats["built"]
+    J = ca.MX.sym("J")
+    x0 = ca.MX.sym("x0", len(xn))
+    xf = F(x0=x0, p=J)["xf"][:, -1] * xn
+    k = dae.x_names.index("mass2.w")
+    f = ca.Function("f", [x0, J], [xf[k], ca.jacobian(xf[k], J), ca.gradient(ca.sumsqr(xf), x0)])
+    x0v = dae.x0({"mass1.phi": 1e-3}) / xn
+    val, grad, adj = f(x0v, 0.4)
+    h = 1e-4
+    fd = (float(f(x0v, 0.4 + h)[0]) - float(f(x0v, 0.4 - h)[0])) / (2 * h)
+    assert abs(float(val)) > 1e-4
+    assert abs(float(grad) - fd) <= 1e-5 * abs(fd)
+    s = lambda x: float(ca.sumsqr(F(x0=x, p=0.4)["xf"][:, -1] * xn))  # noqa: E731
+    e = np.zeros(len(xn))
+    e[0] = 1e-4
+    fd_adj = (s(x0v + e) - s(x0v - e)) / 2e-4
+    assert abs(float(adj[0]) - fd_adj) <= 1e-5 * abs(fd_adj)
+
+
+@pytest.mark.slow
+def test_six_cylinder_engine_two_cycles_compiled_and_uncompiled_agree():
+    """Uses the shared cache (tests/conftest.py): the first run compiles for about a minute."""
+    from engine_model.engine.assembly import build_engine
+    from engine_model.parameters.parameter_set import load_parameter_set
+
+    dae = flatten(build_engine(load_parameter_set(), mode="transient", speed_rpm=1180.0,
+                               fuel0=6e-5, rack0=0.3))
+    period = 4 * math.pi / (1180.0 * 2 * math.pi / 60)
+    grid = np.linspace(0.0, 2 * period, 361)
+    kw = dict(outputs=["crank.w", "crank.phi", "*.p"], rtol=1e-6, atol=1e-8,
+              max_num_steps=20000)
+    a = Simulator(dae, grid, compiled=True, **kw)
+    b = Simulator(dae, grid, compiled=False, **kw)
+    ra, rb = a.run(), b.run()
+    _assert_close(np.array([ra[n] for n in ra.names]), np.array([rb[n] for n in rb.names]))

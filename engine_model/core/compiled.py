@@ -84,6 +84,17 @@ SCHEME = "res+jac_res+jac-stubs/3"
 _KEEP: list = []
 _NOTICES: set = set()
 _FRESH = [0]
+#: Libraries already loaded and checked in this process: cache path -> (file identity, Function).
+_MEMO: dict = {}
+
+
+def _identity(so_path: Path):
+    """Inode, size and mtime of an entry's two files (a replaced file changes them)."""
+    try:
+        return tuple((st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+                     for st in (so_path.stat(), so_path.with_suffix(".sha256").stat()))
+    except OSError:
+        return None
 
 
 class CompileError(RuntimeError):
@@ -297,6 +308,9 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
     stats["key_s"] = _time.perf_counter() - started
     so_path = cache_dir(directory) / f"{key}.so"
     stats["library"] = str(so_path)
+    memo = _MEMO.get(str(so_path))
+    if memo is not None and memo[0] == _identity(so_path):
+        return memo[1]
     for _attempt in range(2):
         if not so_path.exists() or not so_path.with_suffix(".sha256").exists():
             t0 = _time.perf_counter()
@@ -326,6 +340,7 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
             _discard(so_path, f"fails its self-check ({err})")
             continue
         stats["load_s"] = _time.perf_counter() - t0
+        _MEMO[str(so_path)] = (_identity(so_path), ext)
         return ext
     raise CompileError(f"the rebuilt library {so_path.name} is still unusable")
 

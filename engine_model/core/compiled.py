@@ -36,9 +36,9 @@ Why code generation + ``external`` rather than the integrator's ``jit`` option
 
 Cache
     Directory ``$ENGINE_MODEL_CACHE_DIR`` or ``~/.cache/engine_model/compiled``.
-    Key: sha256 of the generated C source (which encodes the expressions and
-    sparsities), the compiler command and flags, the CasADi version and the
-    platform.  Entry ``<key>.so`` with sidecar ``<key>.sha256`` (checksum of the
+    Key: sha256 of the generated C source of ``res`` (which encodes the
+    expressions and sparsities; ``jac_res`` follows from it), the compiler command
+    and flags, the CasADi version and the platform.  Entry ``<key>.so`` with sidecar ``<key>.sha256`` (checksum of the
     library).  Both are written under temporary names in the same directory and
     renamed into place (sidecar first), so parallel processes never see a half
     written file; two processes building the same key at once both compile and
@@ -168,13 +168,18 @@ def generate_source(f: ca.Function) -> str:
 
 
 def fingerprint(f: ca.Function) -> str:
-    """What the cache is keyed on: ``f.serialize()``, which encodes its expressions.
+    """What the cache is keyed on: the C source of ``f`` alone.
 
-    Measured on the six-cylinder engine: serialising and hashing takes 0.04 s,
-    generating the C source of res and jac_res 1.0 s; the source follows from the
-    serialised function, the CasADi version and :data:`SCHEME`, all in the key.
+    ``jac_<f>`` and the stubs follow from ``f`` given the CasADi version and
+    :data:`SCHEME` (both in the key), so generating them is left to a build
+    (measured on the six-cylinder engine: the source of ``f`` alone takes about
+    0.2 s, of ``f`` with ``jac_f`` 1.9 s).  ``f.serialize()`` (0.04 s) was tried and
+    rejected: its text for the same expressions changes within a process once
+    Jacobians have been computed (the same process gave two keys for one model).
     """
-    return f.serialize()
+    cg = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
+    cg.add(f)
+    return cg.dump()
 
 
 def cache_key(fp: str, cc, flags) -> str:
@@ -228,6 +233,8 @@ def _compile(source, so_path: Path, cc, flags):
 def _probe(so_path: Path):
     """Open the library in a child process first: a damaged library (a truncated one,
     say) can kill the process that opens it (SIGBUS) instead of failing to load."""
+    if not sys.executable:
+        return
     proc = subprocess.run([sys.executable, "-c", "import ctypes, sys; ctypes.CDLL(sys.argv[1])",
                            str(so_path)], capture_output=True, text=True, timeout=120)
     if proc.returncode != 0:
@@ -306,7 +313,10 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
     started = _time.perf_counter()
     key = cache_key(fingerprint(f), cc, flags)
     stats["key_s"] = _time.perf_counter() - started
-    so_path = cache_dir(directory) / f"{key}.so"
+    try:
+        so_path = cache_dir(directory) / f"{key}.so"
+    except OSError as err:
+        raise CompileError(f"no usable cache directory: {err}") from err
     stats["library"] = str(so_path)
     memo = _MEMO.get(str(so_path))
     if memo is not None and memo[0] == _identity(so_path):
@@ -317,7 +327,10 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
             source = generate_source(f)
             stats["codegen_s"] = _time.perf_counter() - t0
             t0 = _time.perf_counter()
-            _compile(source, so_path, cc, flags)
+            try:
+                _compile(source, so_path, cc, flags)
+            except OSError as err:
+                raise CompileError(f"cannot write to the cache: {err}") from err
             stats["compile_s"] = _time.perf_counter() - t0
             stats["built"] = True
         t0 = _time.perf_counter()

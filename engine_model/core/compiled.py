@@ -29,23 +29,26 @@ Derivatives (Newton matrix, forward / adjoint sensitivities)
     poison the result loudly rather than silently.
 
 Why code generation + ``external`` rather than the integrator's ``jit`` option
-    The ``jit`` option compiles again in every process (and writes its
-    artefacts to temporary names); there is no on-disk reuse.  Generating the
-    source ourselves lets the library be keyed, checksummed, shared between
-    processes and loaded in well under a second.
+    The ``jit`` option regenerates and recompiles on every construction (the
+    probe: 45 s per build); the shell importer's options (a directory, keeping
+    its files) offer no keyed reuse across processes.  Generating the source
+    ourselves lets the library be keyed, checksummed, shared between processes
+    and loaded in about a second.
 
 Cache
     Directory ``$ENGINE_MODEL_CACHE_DIR`` or ``~/.cache/engine_model/compiled``.
     Key: sha256 of the generated C source of ``res`` (which encodes the
-    expressions and sparsities; ``jac_res`` follows from it), the compiler command
-    and flags, the CasADi version and the platform.  Entry ``<key>.so`` with sidecar ``<key>.sha256`` (checksum of the
-    library).  Both are written under temporary names in the same directory and
-    renamed into place (sidecar first), so parallel processes never see a half
-    written file; two processes building the same key at once both compile and
-    the last rename wins (the files are equivalent).  On load the checksum is
-    verified, the library loaded and ``res`` and ``jac_res`` compared with the
-    uncompiled functions at one point; an entry that fails any of this is
-    reported in one line on stderr, deleted and rebuilt.
+    expressions and sparsities; ``jac_res`` follows from it), :data:`SCHEME`,
+    the compiler command and flags, the CasADi version and the platform.  Entry
+    ``<key>.so`` with sidecar ``<key>.sha256`` (checksum of the library).  Both
+    are written under temporary names in the same directory and renamed into
+    place (sidecar first), so parallel processes never see a half-written file;
+    two processes building the same key at once both compile and the last
+    rename wins (there is no lock).  On load the checksum is verified, the
+    library is opened in a child process (a truncated library can kill the
+    process that opens it), then loaded, and ``res`` and ``jac_res`` are compared
+    with the uncompiled functions at one point; an entry that fails any of this
+    is reported in one line on stderr, deleted and rebuilt.
 
 Fallback
     Without a working C compiler (``$CC`` or ``gcc`` not found, or compilation
@@ -69,9 +72,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-#: Compiler flags.  -O1 measured against -O2/-O3 on the six-cylinder engine (see the
-#: report in the commit introducing this module): the run-time gain beyond -O1 is small
-#: and the build time grows.
+#: Compiler flags.  Measured on the six-cylinder engine (res + jac_res, 6.5 MB of C, shared
+#: CPU): gcc -O1 46 s, -O2 98 s, -O3 longer still; per call res 0.126 / 0.124 / 0.122 ms,
+#: jac_res 0.287 / 0.285 / 0.283 ms.  -O2 and -O3 double the build for 1-3 %.
 DEFAULT_FLAGS = ("-O1", "-fPIC", "-shared")
 ENV_CACHE_DIR = "ENGINE_MODEL_CACHE_DIR"
 ENV_COMPILE = "ENGINE_MODEL_COMPILE"
@@ -199,9 +202,21 @@ def _sha256(path) -> str:
     return h.hexdigest()
 
 
+def _sweep(d: Path, age_s=86400.0):
+    """Remove temporary files of builds that were killed (older than ``age_s``)."""
+    now = _time.time()
+    for p in d.glob(".build-*"):
+        try:
+            if now - p.stat().st_mtime > age_s:
+                p.unlink()
+        except OSError:
+            pass
+
+
 def _compile(source, so_path: Path, cc, flags):
     """Compile to a temporary name in the cache directory, then rename into place."""
     d = so_path.parent
+    _sweep(d)
     fd, c_tmp = tempfile.mkstemp(prefix=".build-", suffix=".c", dir=d)
     so_tmp = c_tmp[:-2] + ".so"
     try:

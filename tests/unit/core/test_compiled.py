@@ -1,8 +1,8 @@
 """Compiled model functions (engine_model.core.compiled): agreement, cache, fallback.
 
 The small models compile in about a second into a temporary cache directory; the
-six-cylinder test (slow: its first build takes about a minute) uses the shared test
-cache of tests/conftest.py, so a warm run only loads the library.
+six-cylinder test uses the shared test cache of tests/conftest.py: its first run
+compiles for about 40 s (measured 42 s for the whole test), a warm run takes 7 s.
 """
 import math
 import os
@@ -210,9 +210,8 @@ def test_forward_and_adjoint_sensitivities_through_compiled_code_match_finite_di
     assert abs(float(adj[0]) - fd_adj) <= 1e-5 * abs(fd_adj)
 
 
-@pytest.mark.slow
 def test_six_cylinder_engine_two_cycles_compiled_and_uncompiled_agree():
-    """Uses the shared cache (tests/conftest.py): the first run compiles for about a minute."""
+    """Uses the shared cache (tests/conftest.py): the first run compiles for about 40 s."""
     from engine_model.engine.assembly import build_engine
     from engine_model.parameters.parameter_set import load_parameter_set
 

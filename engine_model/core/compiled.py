@@ -76,6 +76,9 @@ import numpy as np
 #: CPU): gcc -O1 46 s, -O2 98 s, -O3 longer still; per call res 0.126 / 0.124 / 0.122 ms,
 #: jac_res 0.287 / 0.285 / 0.283 ms.  -O2 and -O3 double the build for 1-3 %.
 DEFAULT_FLAGS = ("-O1", "-fPIC", "-shared")
+#: ``compiled="auto"`` leaves residuals of fewer instructions to the virtual machine
+#: (nothing to gain; the closed test-bed cylinder has 572, the engine 30,336).
+MIN_INSTRUCTIONS = 200
 ENV_CACHE_DIR = "ENGINE_MODEL_CACHE_DIR"
 ENV_COMPILE = "ENGINE_MODEL_COMPILE"
 NAME = "res"
@@ -377,13 +380,22 @@ def maybe_compiled(f: ca.Function, point, compiled="auto", *, flags=DEFAULT_FLAG
                    directory=None, stats=None) -> ca.Function:
     """``f`` compiled if asked and possible, else ``f`` itself.
 
-    ``compiled``: ``"auto"`` (compile when a compiler works, else a notice and ``f``),
+    ``compiled``: ``"auto"`` (compile when a compiler works and ``f`` has at least
+    :data:`MIN_INSTRUCTIONS` instructions; without a compiler a notice and ``f``),
     ``True`` (compile, raise :class:`CompileError` on failure), ``False`` (``f``).
     ``ENGINE_MODEL_COMPILE=0`` in the environment means ``False``.
     """
     if compiled not in ("auto", True, False):
         raise ValueError(f"compiled must be 'auto', True or False, not {compiled!r}")
     if compiled is False or compile_disabled():
+        return f
+    if f.nnz_in(1) + f.nnz_in(2) < 2:
+        # CasADi 3.8 fails to build IDAS's Jacobian of an external function of a single
+        # unknown ("vertsplit: offset [0, 1, 2] must ... end at 1")
+        if compiled is True:
+            raise CompileError("a DAE with a single unknown cannot use compiled functions")
+        return f
+    if compiled == "auto" and f.n_instructions() < MIN_INSTRUCTIONS:
         return f
     try:
         return compiled_function(f, point, flags=flags, directory=directory, stats=stats)

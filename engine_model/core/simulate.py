@@ -83,11 +83,19 @@ def build_integrator(dae: FlatDAE, t_grid, *, rtol=1e-8, atol=1e-10, max_num_ste
     xn, zn = dae.nominal(dae.x_names), dae.nominal(dae.z_names)
     f = _compiled.residual_function(dae, xn, zn, cse=cse)
     point = [float(t_grid[0]), dae.x0() / xn, dae.z0() / zn, dae.p0(), dae.u0()]
-    f = _compiled.maybe_compiled(f, point, compiled, stats=stats)
+    g = _compiled.maybe_compiled(f, point, compiled, stats=stats)
+    if g is f:
+        # uncompiled: the expressions themselves (CasADi 3.8 fails to build the Jacobian of
+        # a DAE Function of a single unknown, but not of the same expressions)
+        t, xs, zs, p, u = f.sx_in()
+        ode, alg, _, _ = f.call([t, xs, zs, p, u])
+        g = {"t": t, "x": xs, "p": p, "u": u, "ode": ode}
+        if len(zn):
+            g.update(z=zs, alg=alg)
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_num_steps),
             "linear_solver": LINEAR_SOLVER}
     opts.update(options or {})
-    F = ca.integrator(name, "idas", f, float(t_grid[0]), t_grid[1:], opts)
+    F = ca.integrator(name, "idas", g, float(t_grid[0]), t_grid[1:], opts)
     return F, xn, zn
 
 

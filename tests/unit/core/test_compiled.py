@@ -177,6 +177,15 @@ def test_without_a_working_compiler_the_run_goes_on_uncompiled_with_a_notice(
     assert not list(cache.glob("*.so"))
 
 
+def test_small_models_stay_in_the_virtual_machine_under_auto(cache):
+    chain = flatten(torsional_chain(J=[0.35], k=[5e6], d=10.0))
+    stats = {}
+    build_integrator(chain, [0.0, 0.01], stats=stats)
+    assert stats == {}
+    build_integrator(chain, [0.0, 0.01], compiled=True, stats=stats)
+    assert stats["built"]
+
+
 def test_environment_switch_forces_the_uncompiled_path(cylinder, cache, monkeypatch):
     dae, grid = cylinder
     monkeypatch.setenv(compiled.ENV_COMPILE, "0")

@@ -68,13 +68,15 @@ class _InterruptWatch:
 
 
 def build_integrator(dae: FlatDAE, t_grid, *, rtol=1e-8, atol=1e-10, max_num_steps=100000,
-                     options=None, name="idas", compiled="auto", cse=True, stats=None):
+                     options=None, name="idas", compiled=False, cse=True, stats=None):
     """IDAS integrator in scaled variables; returns (Function, x_nominal, z_nominal).
 
-    ``compiled``: ``"auto"`` (default) runs the residual and its Jacobian as compiled C
+    ``compiled``: ``"auto"`` runs the residual and its Jacobian as compiled C
     (:mod:`engine_model.core.compiled`, cached on disk) when a C compiler works, else
     in CasADi's virtual machine with a one-line notice; ``True`` requires compiled
-    code; ``False`` (or ``ENGINE_MODEL_COMPILE=0``) never compiles.  ``cse`` applies
+    code; ``False`` (the default for now: every parameter value is baked into the
+    expressions, so each new operating point costs a ~37 s compile until the drivers
+    keep parameters symbolic; or ``ENGINE_MODEL_COMPILE=0``) never compiles.  ``cse`` applies
     ``casadi.cse`` to the residual expressions first (it only merges repeated
     subexpressions: the results agree to round-off).  ``stats``, a dict, receives
     build timings.
@@ -108,7 +110,7 @@ class Simulator:
     """
 
     def __init__(self, dae: FlatDAE, t_grid, *, outputs=None, rtol=1e-8, atol=1e-10,
-                 max_num_steps=100000, options=None, compiled="auto", cse=True):
+                 max_num_steps=100000, options=None, compiled=False, cse=True):
         self.dae = dae
         self.t_grid = np.asarray(t_grid, dtype=float)
         if self.t_grid.ndim != 1 or self.t_grid.size < 2 or np.any(np.diff(self.t_grid) <= 0):
@@ -157,7 +159,7 @@ class Simulator:
 
 def simulate(dae: FlatDAE, t_grid, *, x0=None, z0=None, p=None, u=None, outputs=None,
              rtol=1e-8, atol=1e-10, max_num_steps=100000, options=None,
-             compiled="auto") -> SimulationResult:
+             compiled=False) -> SimulationResult:
     """Integrate ``dae`` and return every requested variable on ``t_grid``.
 
     ``x0``/``z0``/``p`` are dicts by name (or full vectors); ``u`` is a dict of

@@ -33,7 +33,7 @@ def transient_final_speed(sim, steady, name, *, speed_rpm, load_initial, load_fi
     F, xn, zn = build_integrator(dae, [0.0, start.period], rtol=sim.solver.rtol,
                                  atol=sim.solver.atol,
                                  max_num_steps=sim.solver.max_steps_per_cycle,
-                                 options={"fsens_err_con": True})
+                                 options={"fsens_err_con": True}, compiled=sim.solver.compiled)
     p = ca.MX.sym("p")
     x = ca.DM(dae.x0(start.x0) / xn)
     u = input_segments(dae, {"load_fraction.value": load_final}, 1)
@@ -61,7 +61,8 @@ def steady_brake_torque(sim, state, name, *, speed_rpm):
     period = 4 * math.pi / (speed_rpm * RPM)
     grid = np.linspace(0.0, period, 181)
     F, xn, zn = build_integrator(dae, grid, rtol=sim.solver.rtol, atol=sim.solver.atol,
-                                 max_num_steps=sim.solver.max_steps_per_cycle)
+                                 max_num_steps=sim.solver.max_steps_per_cycle,
+                                 compiled=sim.solver.compiled)
     p = ca.MX.sym("p")
     xv = dae.x0({k: val for k, val in state.x0.items() if k in dae.info
                  and dae.info[k].kind == "state"})

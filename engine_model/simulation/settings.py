@@ -25,6 +25,10 @@ class SolverSettings:
     steady_tol: float = 2e-4
     #: IDAS steps allowed per cycle of the steady state (it starts from rough guesses)
     steady_max_steps_per_cycle: int = 100000
+    #: run the residual and its Jacobian as compiled C (False, True or "auto"; see
+    #: engine_model.core.compiled); off by default until parameters stay symbolic, since
+    #: each new model (operating point, parameter value) costs a ~37 s compile
+    compiled: object = False
 
     def __post_init__(self):
         checks = {"rtol": (self.rtol, 0.0, 0.1), "atol": (self.atol, 0.0, 1.0),
@@ -37,6 +41,9 @@ class SolverSettings:
             val = getattr(self, key)
             if isinstance(val, bool) or not isinstance(val, int) or val < 1:
                 raise ValueError(f"solver setting {key} = {val!r} must be a whole number >= 1")
+        if self.compiled not in (False, True, "auto"):
+            raise ValueError(f"solver setting compiled = {self.compiled!r}: choose False, True "
+                             "or 'auto'")
         n = 720.0 / self.output_step_deg
         if abs(n - round(n)) > 1e-9:
             raise ValueError(f"solver setting output_step_deg = {self.output_step_deg!r} deg: "

@@ -253,7 +253,8 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     local = np.linspace(0.0, start.period, solver.points_per_cycle)
     sim_outputs = outs + [n for n in dae.x_names if n not in outs]
     integ = Simulator(dae, local, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
-                      max_num_steps=solver.max_steps_per_cycle)
+                      max_num_steps=solver.max_steps_per_cycle,
+                      compiled=solver.compiled)
     failure = None
     # chunks last one cycle at the initial speed; run until the crank has turned through the
     # requested number of whole cycles (a drooping engine needs a chunk or two more)

@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 #: significant digits of the floats in the JSON files
-DIGITS = 6
+DIGITS = 10  # significant digits: enough for rpm to 1e-6 and for balances of 1e-7, stable in text
 
 
 def rounded(obj, digits=DIGITS):

@@ -45,6 +45,11 @@ def test_the_derivative_and_the_run_start_from_the_same_state(case):
     # and the derivative function's value is the run's end speed (same start, same step)
     J = sim.parameters.value("crankshaft.engine_inertia")
     w_end, dw = (float(v) for v in f(J))
-    w_run = float(run.final_state["crank.w"])
+    # the run's speed at the end of its first chunk (one cycle at the initial speed; the run
+    # itself goes on until the crank has turned through a whole cycle)
+    t = np.asarray(run.trace["time"])
+    i = int(np.argmin(abs(t - start.period)))
+    assert abs(t[i] - start.period) < 1e-12
+    w_run = float(run.trace["crank.w"][i])
     assert abs(w_end - w_run) < 1e-5 * w_run, (w_end, w_run)
     assert np.isfinite(dw) and dw != 0.0

@@ -33,6 +33,10 @@ from engine_model.studies import demo
 from engine_model.studies.scenario_run import StepFailed, run_scenario
 
 TRACE_LEVELS = ("none", "standard", "full")
+#: the commands run the model as compiled C when a C compiler works (cached on disk, see
+#: engine_model.core.compiled; without one: a one-line notice and the uncompiled path;
+#: ENGINE_MODEL_COMPILE=0 turns it off)
+COMPILED = "auto"
 
 
 def _version():
@@ -105,7 +109,7 @@ def cmd_run(args):
             raise ValueError(f"{opt} {val}: must be at least 1")
     solver = SolverSettings(max_steps_per_cycle=args.max_steps,
                             steady_max_cycles=args.steady_cycles,
-                            output_step_deg=scenario.run.output_step_deg)
+                            output_step_deg=scenario.run.output_step_deg, compiled=COMPILED)
     out = args.out or scenario.output_dir
     log = _log(args.quiet)
     outcome = run_scenario(scenario, out, solver=solver, force=args.force, log=log,
@@ -153,7 +157,8 @@ def cmd_steady(args):
     except ValueError as err:
         opt = "--speed" if str(err).startswith("speed") else "--load"
         raise ValueError(f"{opt} {getattr(args, opt[2:]):g}: {err}") from None
-    state = Simulation(params).steady(args.speed, args.load, log=_log(args.quiet))
+    state = Simulation(params, solver=SolverSettings(compiled=COMPILED)).steady(
+        args.speed, args.load, log=_log(args.quiet))
     perf = state.performance
     keys = ["brake_torque_Nm", "brake_power_kW", "bmep_bar", "bsfc_g_per_kWh", "air_fuel_ratio",
             "boost_pressure_bar", "turbocharger_speed_rpm", "p_max_bar", "exhaust_temperature_K"]
@@ -180,7 +185,8 @@ def cmd_full_load(args):
             check_operating_point(params, n)
         except ValueError as err:
             raise ValueError(f"--speeds {args.speeds}: {err}") from None
-    rows = Simulation(params).full_load(speeds, log=_log(args.quiet))
+    rows = Simulation(params, solver=SolverSettings(compiled=COMPILED)).full_load(
+        speeds, log=_log(args.quiet))
     write_full_load(rows, args.out)
     print(f"results written to {args.out}/")
     return 0

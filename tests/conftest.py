@@ -7,6 +7,9 @@ the default run deselects them and says so at the end of the session
 import os
 from pathlib import Path
 
+# the suite runs the model functions uncompiled (a compile costs tens of seconds per model);
+# tests/unit/core/test_compiled.py lifts this for the tests of compiling
+os.environ.setdefault("ENGINE_MODEL_COMPILE", "0")
 # compiled model functions (engine_model.core.compiled) are cached here across test runs
 os.environ.setdefault("ENGINE_MODEL_CACHE_DIR",
                       str(Path(__file__).resolve().parent.parent / ".pytest_cache"

@@ -38,6 +38,13 @@ def cylinder():
     return dae, np.linspace(0.0, 0.4 * cycle_period(1180.0), 41)
 
 
+@pytest.fixture(autouse=True)
+def _compiling_allowed(monkeypatch):
+    """The suite runs uncompiled (tests/conftest.py sets ENGINE_MODEL_COMPILE=0); these tests
+    are the ones that compile."""
+    monkeypatch.delenv("ENGINE_MODEL_COMPILE", raising=False)
+
+
 def _run(dae, grid, **kw):
     sim = Simulator(dae, grid, rtol=1e-6, atol=1e-8, **kw)
     res = sim.run()
@@ -165,8 +172,8 @@ def test_without_a_working_compiler_the_run_goes_on_uncompiled_with_a_notice(
         monkeypatch.setenv("CC", shutil.which("false"))
         expect = "C compiler failed"
     capfd.readouterr()
-    y, _ = _run(dae, grid)
-    y2, _ = _run(dae, grid)
+    y, _ = _run(dae, grid, compiled="auto")
+    y2, _ = _run(dae, grid, compiled="auto")
     err = capfd.readouterr().err
     assert expect in err and "using CasADi's virtual machine" in err
     assert err.count("engine_model:") == 1  # once per process
@@ -222,7 +229,7 @@ def test_forward_and_adjoint_sensitivities_through_compiled_code_match_finite_di
 def test_six_cylinder_engine_two_cycles_compiled_and_uncompiled_agree():
     """Uses the shared cache (tests/conftest.py): the first run compiles for about 40 s."""
     from engine_model.engine.assembly import build_engine
-    from engine_model.parameters.parameter_set import load_parameter_set
+    from engine_model.parameters import load_parameter_set
 
     dae = flatten(build_engine(load_parameter_set(), mode="transient", speed_rpm=1180.0,
                                fuel0=6e-5, rack0=0.3))

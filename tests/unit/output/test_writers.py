@@ -8,15 +8,15 @@ import numpy as np
 from engine_model.output.writers import rounded, write_cycles_csv, write_json
 
 
-def test_json_rounds_to_six_significant_digits_and_keeps_it_valid(tmp_path):
+def test_json_rounds_to_ten_significant_digits_and_keeps_it_valid(tmp_path):
     obj = {"b": 1139.8915512, "a": [math.nan, math.inf, 1.23456789e-7], "n": 3, "ok": True,
            "np": np.float64(2.0000001), "nested": {"x": 0.1 + 0.2}}
     path = write_json(obj, tmp_path / "s.json")
     text = path.read_text()
     back = json.loads(text)  # strict JSON: no NaN / Infinity literals
     assert "NaN" not in text and "Infinity" not in text
-    assert back == {"a": ["nan", "inf", 1.23457e-07], "b": 1139.89, "n": 3, "ok": True,
-                    "np": 2.0, "nested": {"x": 0.3}}
+    assert back == {"a": ["nan", "inf", 1.23456789e-07], "b": 1139.891551, "n": 3, "ok": True,
+                    "np": 2.0000001, "nested": {"x": 0.3}}
     assert text == json.dumps(back, indent=2, sort_keys=True) + "\n"
     assert rounded(1139.8915512, None) == 1139.8915512
 

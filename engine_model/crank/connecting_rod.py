@@ -26,7 +26,7 @@ the sign of sin(beta), the lumped ``F tan(beta)``).
 Appendix A: what was verified and what was corrected
 ----------------------------------------------------
 An independent Newton-Euler derivation (piston and rod as planar bodies, see
-``tests/unit/test_connecting_rod.py``, which also checks the result against
+``tests/unit/crank/test_connecting_rod.py``, which also checks the result against
 the Lagrangian  tau_in = -(J eps + 1/2 dJ/dphi omega^2)  of the mechanism)
 gives, with the paper's quantities
 

@@ -202,7 +202,7 @@ def _eq_solve(Ce, E, inert, T, p, steps):
     are finite for all theta.  F is strictly increasing and nearly linear in
     theta; Newton from an asymptotic start, with steps limited smoothly to
     NEWTON_MAX_STEP, converges to round-off in the steps used (checked in
-    tests/unit/test_composition.py).  Returns (z, E + z, CO2, residual F).
+    tests/unit/gas/test_composition.py).  Returns (z, E + z, CO2, residual F).
     """
     wW = CO2_LIMIT_WIDTH * Ce
     W = wW * softplus_wide((Ce + E) / wW) + CAPACITY_FLOOR * Ce

@@ -36,7 +36,7 @@ from engine_model.parameters.errors import (
 from engine_model.parameters.formats import toml_value as _toml_value
 from engine_model.parameters.schema import CYLINDER_SPECS, FRICTION_NAMES
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 SCENARIOS = REPO / "scenarios"
 DEFAULT_TEXT = DEFAULT_ENGINE_FILE.read_text()
 RPM = 2 * math.pi / 60

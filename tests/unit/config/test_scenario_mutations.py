@@ -6,7 +6,7 @@ back as TOML and loaded with :func:`load_scenario`.  Every outcome is either a
 valid scenario or a :class:`ConfigError` whose every line starts with the file's
 name; mutations that cannot give a valid file (a misspelt key, NaN, infinities, a
 wrong type, a deleted required key) must fail and name the key.  That a valid
-scenario still runs is checked end to end by the CLI tests (tests/unit/test_cli.py,
+scenario still runs is checked end to end by the CLI tests (tests/runs/test_cli.py,
 test_reliability.py), which run unmutated scenario files.
 """
 import copy
@@ -22,7 +22,7 @@ from engine_model.config import ConfigError, ConfigWarning, load_scenario
 from engine_model.config.scenario import FIELDS
 from engine_model.parameters.formats import toml_value as _toml_value
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 SCENARIOS = [REPO / "scenarios" / n for n in ("load_increase_10_75.toml",
                                                "single_cylinder_two_mass_70.toml")]
 DATA = [tomllib.loads(p.read_text()) for p in SCENARIOS]

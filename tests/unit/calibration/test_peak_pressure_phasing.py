@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-PATH = Path(__file__).resolve().parents[2] / "calibration" / "peak_pressure_phasing.py"
+PATH = Path(__file__).resolve().parents[3] / "calibration" / "peak_pressure_phasing.py"
 spec = importlib.util.spec_from_file_location("peak_pressure_phasing", PATH)
 ppp = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(ppp)

@@ -4,7 +4,7 @@ Fast: the engine here is the single-cylinder version (``engine.cylinders_active 
 Fig. 8), which builds and integrates in a second or two, started from a rough steady state
 (``--steady-cycles`` / ``max_cycles`` small) -- the mechanisms under test do not depend on how
 well the start is converged.  The six-cylinder engine's balances are asserted in
-tests/physics/test_extreme_scenarios.py (slow).
+tests/runs/test_extreme_scenarios.py (slow).
 """
 import csv
 import json

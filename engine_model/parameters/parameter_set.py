@@ -237,7 +237,7 @@ class ParameterSet(Mapping):
         gives an equal set."""
         lines = []
         head = header if header is not None else (
-            f"engine parameters written by engine_model.config from {self.origin}")
+            f"engine parameters written by engine_model.parameters from {self.origin}")
         for h in head.splitlines():
             lines.append(f"# {h}".rstrip())
         groups: dict = {}

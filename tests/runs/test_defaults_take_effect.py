@@ -14,7 +14,11 @@ import pytest
 
 from engine_model.crank import kinematics as kin
 from engine_model.engine.options import ModelOptions
-from engine_model.parameters import DEFAULT_ENGINE_FILE, ConfigWarning, load_parameter_set
+from engine_model.parameters import (
+    DEFAULT_ENGINE_FILE,
+    ConfigWarning,
+    load_parameter_set,
+)
 from engine_model.simulation import Simulation, SolverSettings
 
 

@@ -18,8 +18,9 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from engine_model.config import ConfigError, ConfigWarning, load_scenario
+from engine_model.config import load_scenario
 from engine_model.config.scenario import FIELDS
+from engine_model.parameters import ConfigError, ConfigWarning
 from engine_model.parameters.formats import toml_value as _toml_value
 
 REPO = Path(__file__).resolve().parents[3]

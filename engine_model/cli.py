@@ -67,6 +67,9 @@ def _parser():
     r.add_argument("--max-steps", type=int, default=20000, metavar="N",
                    help="IDAS steps allowed per engine cycle (default 20000); a failure ends "
                         "the run cleanly with its partial results")
+    r.add_argument("--no-steady-cache", action="store_true",
+                   help="solve the initial steady state even if the same one was solved before "
+                        "(kept in ~/.cache/engine_model/steady)")
     r.add_argument("--steady-cycles", type=int, default=40, metavar="N",
                    help="cycles allowed for the initial steady state (default 40); fewer give "
                         "a rough start for quick checks")
@@ -109,7 +112,8 @@ def cmd_run(args):
             raise ValueError(f"{opt} {val}: must be at least 1")
     solver = SolverSettings(max_steps_per_cycle=args.max_steps,
                             steady_max_cycles=args.steady_cycles,
-                            output_step_deg=scenario.run.output_step_deg, compiled=COMPILED)
+                            output_step_deg=scenario.run.output_step_deg, compiled=COMPILED,
+                            steady_cache=not args.no_steady_cache)
     out = args.out or scenario.output_dir
     log = _log(args.quiet)
     outcome = run_scenario(scenario, out, solver=solver, force=args.force, log=log,

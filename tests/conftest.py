@@ -10,6 +10,9 @@ from pathlib import Path
 # the suite runs the model functions uncompiled (a compile costs tens of seconds per model);
 # tests/unit/core/test_compiled.py lifts this for the tests of compiling
 os.environ.setdefault("ENGINE_MODEL_COMPILE", "0")
+# and solves every steady state afresh (the CLI keeps solved ones in ~/.cache/engine_model/steady;
+# tests/unit/simulation/test_steady_cache.py tests that cache in a temporary folder)
+os.environ.setdefault("ENGINE_MODEL_STEADY_CACHE", "0")
 # compiled model functions (engine_model.core.compiled) are cached here across test runs
 os.environ.setdefault("ENGINE_MODEL_CACHE_DIR",
                       str(Path(__file__).resolve().parent.parent / ".pytest_cache"

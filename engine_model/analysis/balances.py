@@ -46,7 +46,9 @@ import math
 
 import numpy as np
 
+from engine_model.core.flatten import flatten
 from engine_model.crank import kinematics as kin
+from engine_model.engine.assembly import build_engine
 from engine_model.engine.trace_sets import (
     BOUNDARY_IN,
     BOUNDARY_OUT,
@@ -259,5 +261,10 @@ def steady_balances(state, params):
     res = state.trace
     if res is None:
         raise ValueError("the steady state has no trace of its last cycle")
-    spec = BalanceSpec(state.dae, params, state.cylinders, turbo_J=state.turbo_inertia)
+    dae = state.dae
+    if dae is None:  # a state from the steady-state cache keeps no DAE: the same model again
+        dae = flatten(build_engine(params, state.options, mode="dyno", speed_rpm=state.speed_rpm,
+                                   fuel0=state.fuel_per_cylinder_kg), free=["turbo.J"])
+        add_balance_outputs(dae, state.cylinders)
+    spec = BalanceSpec(dae, params, state.cylinders, turbo_J=state.turbo_inertia)
     return cycle_balances(res.__getitem__, res.t, spec, [(res.t[0], res.t[-1])])[0]

@@ -29,6 +29,9 @@ class SolverSettings:
     #: engine_model.core.compiled); off by default until parameters stay symbolic, since
     #: each new model (operating point, parameter value) costs a ~37 s compile
     compiled: object = False
+    #: keep solved steady states on disk and reuse them (simulation.steady_cache); the CLI
+    #: turns it on, the library leaves it off
+    steady_cache: bool = False
 
     def __post_init__(self):
         checks = {"rtol": (self.rtol, 0.0, 0.1), "atol": (self.atol, 0.0, 1.0),

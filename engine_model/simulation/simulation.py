@@ -15,6 +15,7 @@ from engine_model.engine.options import ModelOptions
 from engine_model.simulation import full_load as _full_load
 from engine_model.simulation import sensitivity as _sensitivity
 from engine_model.simulation import steady as _steady
+from engine_model.simulation import steady_cache as _steady_cache
 from engine_model.simulation import transient as _transient
 from engine_model.simulation.settings import SolverSettings
 
@@ -47,9 +48,26 @@ class Simulation:
                           solver or self.solver)
 
     # ---------------------------------------------------------------- jobs
-    def steady(self, speed_rpm, load_fraction=None, **kwargs):
-        """The cycle-periodic operating point (:func:`.steady.solve_steady`)."""
-        return _steady.solve_steady(self, speed_rpm, load_fraction, **kwargs)
+    def steady(self, speed_rpm, load_fraction=None, *, log=None, **kwargs):
+        """The cycle-periodic operating point (:func:`.steady.solve_steady`).
+
+        With ``solver.steady_cache`` a state solved before for the same parameters,
+        options, settings and point is taken from :mod:`.steady_cache`.
+        """
+        cacheable = _steady_cache.enabled(self.solver) and kwargs.get("x0") is None
+        if cacheable:
+            k = _steady_cache.key(self, {"speed_rpm": float(speed_rpm),
+                                         "load_fraction": load_fraction, **kwargs})
+            state = _steady_cache.load(k)
+            if state is not None:
+                if log:
+                    log(f"steady {speed_rpm:.0f} rpm: taken from the cache "
+                        f"({_steady_cache.cache_dir() / k[:12]}...)")
+                return state
+        state = _steady.solve_steady(self, speed_rpm, load_fraction, log=log, **kwargs)
+        if cacheable:
+            _steady_cache.store(k, state)
+        return state
 
     def transient_start(self, *, speed_rpm, load_initial, steady=None, free=(), log=None):
         """The start of a load change (:func:`.transient.prepare_transient`)."""

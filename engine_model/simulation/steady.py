@@ -54,6 +54,8 @@ class SteadyState:
     cylinders: list = field(default_factory=list)
     #: the rotor inertia [kg m^2] the last cycle ran with (reduced while it is helped along)
     turbo_inertia: float = math.nan
+    #: the model options it was solved with (to rebuild ``dae`` when it is not kept)
+    options: object = None
     #: in-cycle speed offset [rad/s] of a free crank at the start of the cycle (cylinder 1's
     #: firing TDC) from the cycle-mean speed, see :func:`start_speed_offset`
     start_speed_offset: float = 0.0
@@ -269,7 +271,7 @@ def solve_steady(sim, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
                                     perf["brake_torque_Nm"] / full),
                         fuel, x, {k: perf[k] for k in perf if k not in ("cycle", "turbo_inertia")},
                         cycle, converged, history, _time.perf_counter() - started, res,
-                        dae=dae, cylinders=cyl_names)
+                        dae=dae, cylinders=cyl_names, options=sim.options)
     if res is not None:
         state.start_speed_offset = start_speed_offset(res.t, res["crank.flange.tau"],
                                                       v("crankshaft.total_inertia"))

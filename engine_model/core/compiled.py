@@ -118,6 +118,12 @@ def compile_disabled() -> bool:
     return os.environ.get(ENV_COMPILE, "").strip().lower() in ("0", "false", "no", "off")
 
 
+def compiles(compiled) -> bool:
+    """Whether a ``compiled`` setting asks for compiled code that the environment allows
+    (a missing compiler is found out, and noticed, only when building)."""
+    return compiled in (True, "auto") and not compile_disabled()
+
+
 def notice(message: str, once=True):
     """One line on stderr; with ``once``, only the first time in the process."""
     if not once or message not in _NOTICES:
@@ -162,14 +168,17 @@ def _nan_stub(g: ca.Function) -> ca.Function:
     return ca.Function(g.name(), args, outs, g.name_in(), g.name_out())
 
 
-def generate_source(f: ca.Function) -> str:
-    """C source of ``f``, ``jac_<f>`` and the NaN stubs ``fwd1_jac_<f>`` / ``adj1_jac_<f>``."""
-    jac = f.jacobian()
+def generate_source(f: ca.Function, jacobian=True) -> str:
+    """C source of ``f``, ``jac_<f>`` and the NaN stubs ``fwd1_jac_<f>`` / ``adj1_jac_<f>``
+    (``jacobian=False``: of ``f`` alone, for functions nothing differentiates, such as the
+    output function evaluated on the trace grid)."""
     cg = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
     cg.add(f)
-    cg.add(jac)
-    cg.add(_nan_stub(jac.forward(1)))
-    cg.add(_nan_stub(jac.reverse(1)))
+    if jacobian:
+        jac = f.jacobian()
+        cg.add(jac)
+        cg.add(_nan_stub(jac.forward(1)))
+        cg.add(_nan_stub(jac.reverse(1)))
     return cg.dump()
 
 
@@ -261,7 +270,7 @@ def _probe(so_path: Path):
         raise RuntimeError(why)
 
 
-def _load(f: ca.Function, so_path: Path) -> ca.Function:
+def _load(f: ca.Function, so_path: Path, jacobian=True) -> ca.Function:
     """External ``res`` from the library; its ``jac_res`` gets SX derivatives by cache.
 
     The library is opened under a new hard-linked name (removed right after): the
@@ -276,13 +285,17 @@ def _load(f: ca.Function, so_path: Path) -> ca.Function:
     except OSError:
         shutil.copyfile(so_path, link)
     try:
-        jac = f.jacobian()
-        fwd, adj = jac.forward(1), jac.reverse(1)
-        ext = ca.external(f.name(), link,
-                          {"jacobian_options": {"cache": {fwd.name(): fwd, adj.name(): adj}}})
+        if jacobian:
+            jac = f.jacobian()
+            fwd, adj = jac.forward(1), jac.reverse(1)
+            ext = ca.external(f.name(), link,
+                              {"jacobian_options": {"cache": {fwd.name(): fwd, adj.name(): adj}}})
+            _KEEP.extend([fwd, adj])
+        else:
+            ext = ca.external(f.name(), link)
     finally:
         os.unlink(link)
-    _KEEP.extend([fwd, adj, ext])
+    _KEEP.append(ext)
     return ext
 
 
@@ -294,12 +307,14 @@ def _close(a, b, what):
         raise CompileError(f"{what} differs from the uncompiled function")
 
 
-def _self_check(f: ca.Function, ext: ca.Function, point):
+def _self_check(f: ca.Function, ext: ca.Function, point, jacobian=True):
     """Compare the loaded ``res`` and ``jac_res`` with the uncompiled ones at one point."""
     args = [ca.DM(a) for a in point]
     ref, got = f.call(args), ext.call(args)
     for i, (r, g) in enumerate(zip(ref, got)):
         _close(g, r, f"output '{f.name_out(i)}'")
+    if not jacobian:
+        return
     jref, jgot = f.jacobian(), ext.jacobian()
     if jgot.class_name() != "External":
         raise CompileError(f"jac_{f.name()} is not taken from the library")
@@ -318,8 +333,9 @@ def _discard(so_path: Path, why: str):
 
 
 def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=None,
-                      stats=None) -> ca.Function:
-    """``f`` (and its Jacobian) as compiled code, from the cache or freshly built.
+                      stats=None, jacobian=True) -> ca.Function:
+    """``f`` (and, with ``jacobian``, its Jacobian) as compiled code, from the cache or
+    freshly built.
 
     ``point`` is a list of input values (t, xs, zs, p, u) for the self-check.
     ``stats`` (a dict) receives timings and whether the entry was built.
@@ -329,7 +345,7 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
     cc = compiler_command()
     flags = tuple(flags)
     started = _time.perf_counter()
-    key = cache_key(fingerprint(f), cc, flags)
+    key = cache_key(fingerprint(f) + ("" if jacobian else "\0without-jacobian"), cc, flags)
     stats["key_s"] = _time.perf_counter() - started
     try:
         so_path = cache_dir(directory) / f"{key}.so"
@@ -342,7 +358,7 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
     for _attempt in range(2):
         if not so_path.exists() or not so_path.with_suffix(".sha256").exists():
             t0 = _time.perf_counter()
-            source = generate_source(f)
+            source = generate_source(f, jacobian)
             stats["codegen_s"] = _time.perf_counter() - t0
             t0 = _time.perf_counter()
             try:
@@ -361,12 +377,12 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
             continue
         try:
             _probe(so_path)
-            ext = _load(f, so_path)
+            ext = _load(f, so_path, jacobian)
         except RuntimeError as err:
             _discard(so_path, f"fails to load ({str(err).strip().splitlines()[-1][:120]})")
             continue
         try:
-            _self_check(f, ext, point)
+            _self_check(f, ext, point, jacobian)
         except (CompileError, RuntimeError) as err:
             _discard(so_path, f"fails its self-check ({err})")
             continue
@@ -377,7 +393,7 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
 
 
 def maybe_compiled(f: ca.Function, point, compiled="auto", *, flags=DEFAULT_FLAGS,
-                   directory=None, stats=None) -> ca.Function:
+                   directory=None, stats=None, jacobian=True) -> ca.Function:
     """``f`` compiled if asked and possible, else ``f`` itself.
 
     ``compiled``: ``"auto"`` (compile when a compiler works and ``f`` has at least
@@ -389,7 +405,7 @@ def maybe_compiled(f: ca.Function, point, compiled="auto", *, flags=DEFAULT_FLAG
         raise ValueError(f"compiled must be 'auto', True or False, not {compiled!r}")
     if compiled is False or compile_disabled():
         return f
-    if f.nnz_in(1) + f.nnz_in(2) < 2:
+    if jacobian and f.nnz_in(1) + f.nnz_in(2) < 2:
         # CasADi 3.8 fails to build IDAS's Jacobian of an external function of a single
         # unknown ("vertsplit: offset [0, 1, 2] must ... end at 1")
         if compiled is True:
@@ -398,7 +414,8 @@ def maybe_compiled(f: ca.Function, point, compiled="auto", *, flags=DEFAULT_FLAG
     if compiled == "auto" and f.n_instructions() < MIN_INSTRUCTIONS:
         return f
     try:
-        return compiled_function(f, point, flags=flags, directory=directory, stats=stats)
+        return compiled_function(f, point, flags=flags, directory=directory, stats=stats,
+                                 jacobian=jacobian)
     except CompileError as err:
         if compiled is True:
             raise

@@ -118,15 +118,20 @@ class FlatDAE:
         return ca.Function("dae", [t, x, z, p, u], [_vc(self.ode), _vc(self.alg)],
                            ["t", "x", "z", "p", "u"], ["ode", "alg"])
 
-    def output_function(self, names):
-        """CasADi Function (t, x, z, p, u) -> the named variables, stacked."""
+    def output_function(self, names, cse=False):
+        """CasADi Function (t, x, z, p, u) -> the named variables, stacked.
+
+        ``cse``: merge repeated subexpressions first (``casadi.cse``; the values agree to
+        round-off, the evaluation on a trace grid is some 2-3 times cheaper).
+        """
         t, x, z, p, u = self.symbols()
         missing = [n for n in names if n not in self.outputs]
         if missing:
             raise KeyError(self._unknown(missing[0]))
-        return ca.Function("outputs", [t, x, z, p, u],
-                           [_vc([self.outputs[n] for n in names])],
-                           ["t", "x", "z", "p", "u"], ["y"])
+        y = _vc([self.outputs[n] for n in names])
+        if cse:
+            y = ca.cse(y)
+        return ca.Function("outputs", [t, x, z, p, u], [y], ["t", "x", "z", "p", "u"], ["y"])
 
     def expression(self, name):
         """The symbolic expression of a named variable, in (t, x, z, p, u)."""

@@ -101,6 +101,16 @@ def build_integrator(dae: FlatDAE, t_grid, *, rtol=1e-8, atol=1e-10, max_num_ste
     return F, xn, zn
 
 
+def prepare_compiled(dae: FlatDAE, compiled="auto", *, cse=True):
+    """Compile ``dae``'s integrator functions into the cache (or find them there), as
+    :func:`build_integrator` would, without building an integrator; returns True when
+    compiled code is ready."""
+    xn, zn = dae.nominal(dae.x_names), dae.nominal(dae.z_names)
+    f = _compiled.residual_function(dae, xn, zn, cse=cse)
+    point = [0.0, dae.x0() / xn, dae.z0() / zn, dae.p0(), dae.u0()]
+    return _compiled.maybe_compiled(f, point, compiled) is not f
+
+
 class Simulator:
     """An IDAS integrator and output function built once, run many times.
 
@@ -121,7 +131,18 @@ class Simulator:
                                                     cse=cse)
         self.names = dae.select(outputs)
         n = self.t_grid.size
-        self.fout = dae.output_function(self.names).map(n)
+        # the outputs on the trace grid cost as much as the integration when interpreted: the
+        # same cse and compilation as the residual (no derivatives: nothing differentiates them)
+        fout = dae.output_function(self.names, cse=cse)
+        point = [float(self.t_grid[0]), dae.x0(), dae.z0(), dae.p0(), dae.u0()]
+        fout = _compiled.maybe_compiled(fout, point, compiled, jacobian=False)
+        self.fout = fout.map(n)
+
+    def _consistent_z(self, t, x, z_guess, p, u):
+        """:func:`consistent_z` with its Newton solver built once per simulator."""
+        if getattr(self, "_z_solver", None) is None:
+            self._z_solver = _z_solver(self.dae)
+        return np.array(self._z_solver(z_guess, t, x, p, u)).ravel()
 
     def run(self, *, x0=None, z0=None, p=None, u=None, t_offset=0.0) -> SimulationResult:
         dae, t_grid, xn, zn = self.dae, self.t_grid, self.xn, self.zn
@@ -146,7 +167,7 @@ class Simulator:
         U = np.hstack([useg[:, :1], useg]) if useg.size else np.zeros((0, t_grid.size))
         if len(zn):
             Z = np.hstack([zv[:, None], np.array(sol["zf"]) * zn[:, None]])
-            Z[:, 0] = consistent_z(dae, t_grid[0], X[:, 0], Z[:, 1], pv, U[:, 0])
+            Z[:, 0] = self._consistent_z(t_grid[0], X[:, 0], Z[:, 1], pv, U[:, 0])
         else:
             Z = np.zeros((0, t_grid.size))
         n = t_grid.size
@@ -192,11 +213,14 @@ def input_segments(dae: FlatDAE, u, n_intervals):
     return out
 
 
+def _z_solver(dae: FlatDAE, tol=1e-12, max_iter=50):
+    """Newton solver of g(t, x, z, p, u) = 0 for z: a Function (z_guess, t, x, p, u) -> z."""
+    ts, xs, zs, ps, us = dae.symbols()
+    G = ca.Function("g", [zs, ts, xs, ps, us], [_vc(dae.alg)])
+    return ca.rootfinder("z_solver", "newton", G, {"abstol": tol, "max_iter": max_iter,
+                                                    "error_on_fail": False})
+
+
 def consistent_z(dae: FlatDAE, t, x, z_guess, p, u, tol=1e-12, max_iter=50):
     """Solve g(t, x, z, p, u) = 0 for z by Newton's method from ``z_guess``."""
-    ts, xs, zs, ps, us = dae.symbols()
-    g = _vc(dae.alg)
-    G = ca.Function("g", [zs, ts, xs, ps, us], [g])
-    solver = ca.rootfinder("z_solver", "newton", G, {"abstol": tol, "max_iter": max_iter,
-                                                      "error_on_fail": False})
-    return np.array(solver(z_guess, t, x, p, u)).ravel()
+    return np.array(_z_solver(dae, tol, max_iter)(z_guess, t, x, p, u)).ravel()

@@ -35,11 +35,13 @@ def transient_final_speed(sim, steady, name, *, speed_rpm, load_initial, load_fi
                                  max_num_steps=sim.solver.max_steps_per_cycle,
                                  options={"fsens_err_con": True}, compiled=sim.solver.compiled)
     p = ca.MX.sym("p")
+    # the DAE's other free parameters (the governor setting) at their values
+    pvec = ca.vertcat(*[p if n == name else ca.DM(val) for n, val in zip(dae.p_names, dae.p0())])
     x = ca.DM(dae.x0(start.x0) / xn)
     u = input_segments(dae, {"load_fraction.value": load_final}, 1)
     z = dae.z0() / zn
     for _ in range(cycles):
-        out = F(x0=x, z0=z, p=p, u=u)
+        out = F(x0=x, z0=z, p=pvec, u=u)
         x = out["xf"][:, -1]
         z = out["zf"][:, -1]
     k = dae.x_names.index("crank.w")

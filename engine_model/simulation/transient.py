@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine_model.core.compiled import compiles
 from engine_model.core.constants import RPM
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import IntegrationError, Simulator
@@ -145,6 +146,55 @@ class TransientStart:
         return 4 * math.pi / (self.speed_rpm * RPM)
 
 
+#: the governor's speed setting (high idle speed), a free parameter of every transient DAE
+GOVERNOR_SETTING = "governor.w_idle"
+
+
+def transient_model(sim, *, speed_rpm, load_initial, fuel0=6e-5, rack0=0.3, free=()):
+    """The engine in transient mode and its flat DAE (``free`` parameters symbolic).
+
+    When the model is compiled, the governor setting stays a symbol of the DAE (its
+    value, which follows from the steady point, is a parameter value of the run);
+    ``fuel0``/``rack0`` are start values only: so the DAE's expressions, and the
+    compiled code made from them, do not depend on the steady solution and can be
+    compiled while the steady state is being solved (:func:`precompile_transient`).
+    """
+    model = build_engine(sim.parameters, sim.options, mode="transient", speed_rpm=speed_rpm,
+                         fuel0=fuel0, rack0=rack0, load_fraction0=load_initial)
+    # only where code is compiled: interpreted, the setting stays a number, as before (folded
+    # with the constants it meets, it rounds differently, and IDAS's step control turns that
+    # round-off into differences at the level of its tolerance)
+    symbol = [GOVERNOR_SETTING] if compiles(sim.solver.compiled) else []
+    dae = flatten(model, free=symbol + [n for n in free if n not in symbol])
+    return model, dae
+
+
+def transient_outputs(dae, level, cylinders):
+    """(traced names, names the integrator evaluates: those and every state) of a run."""
+    # the enthalpy flows the balances read are output expressions added to the DAE; the
+    # trace level adds to what the cycle table and the balances always need
+    add_balance_outputs(dae, cylinders)
+    outs = trace_outputs(dae, level, cylinders)
+    return outs, outs + [n for n in dae.x_names if n not in outs]
+
+
+def precompile_transient(sim, *, speed_rpm, load_initial, trace="standard"):
+    """Compile (into the on-disk cache) the transient model's functions -- the residual, its
+    Jacobian and the outputs of trace level ``trace`` -- as :func:`run_transient` will use
+    them; returns the seconds taken.
+
+    Meant to run in a separate process beside the steady-state solve, so that the
+    transient finds its compiled code ready (see ``studies.scenario_run``).
+    """
+    started = _time.perf_counter()
+    _, dae = transient_model(sim, speed_rpm=speed_rpm, load_initial=load_initial)
+    _, names = transient_outputs(dae, trace, cylinder_names(dae))
+    local = np.linspace(0.0, 4 * math.pi / (speed_rpm * RPM), sim.solver.points_per_cycle)
+    Simulator(dae, local, outputs=names, rtol=sim.solver.rtol, atol=sim.solver.atol,
+              compiled=sim.solver.compiled)
+    return _time.perf_counter() - started
+
+
 def prepare_transient(sim, *, speed_rpm, load_initial, steady=None, free=(), log=None):
     """The :class:`TransientStart` of a load change from the steady point (solved if not given)."""
     params, options = sim.parameters, sim.options
@@ -154,10 +204,8 @@ def prepare_transient(sim, *, speed_rpm, load_initial, steady=None, free=(), log
     w0 = speed_rpm * RPM
     rack0 = rack_for_fuel(steady.fuel_per_cylinder_kg, w0, v("fuel_pump.map.rack")[0],
                           v("fuel_pump.map.fuel")[-1], v("fuel_pump.reference_speed"))
-    model = build_engine(params, options, mode="transient", speed_rpm=speed_rpm,
-                         fuel0=steady.fuel_per_cylinder_kg, rack0=rack0,
-                         load_fraction0=load_initial)
-    dae = flatten(model, free=free)
+    model, dae = transient_model(sim, speed_rpm=speed_rpm, load_initial=load_initial,
+                                 fuel0=steady.fuel_per_cylinder_kg, rack0=rack0, free=free)
     x = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
     cyl_names = cylinder_names(dae)
     brake = model.children["brake"].parameters
@@ -243,15 +291,13 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     w0 = speed_rpm * RPM
     # the enthalpy flows the balances read are output expressions added to the DAE; the
     # trace level adds to what the cycle table and the balances always need
-    add_balance_outputs(dae, cyl_names)
-    outs = trace_outputs(dae, level, cyl_names)
+    outs, sim_outputs = transient_outputs(dae, level, cyl_names)
     chunks = {n: [] for n in outs + ["time"]}
     t_now, w_now = 0.0, w0
     reason, complete = "completed", True
     n_cylinders = len(cyl_names)
     swept = n_cylinders * kin.swept_volume(v("geometry.bore"), v("geometry.crank_radius"))
     local = np.linspace(0.0, start.period, solver.points_per_cycle)
-    sim_outputs = outs + [n for n in dae.x_names if n not in outs]
     integ = Simulator(dae, local, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
                       max_num_steps=solver.max_steps_per_cycle,
                       compiled=solver.compiled)

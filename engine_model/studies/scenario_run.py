@@ -7,9 +7,11 @@ a staging directory that replaces ``out`` only when complete.
 """
 from __future__ import annotations
 
+import multiprocessing
 import platform
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +19,7 @@ import casadi
 import numpy
 
 from engine_model.analysis import cycles as cycle_analysis
+from engine_model.core.compiled import CompileError, compile_disabled, compiler_command
 from engine_model.core.simulate import IntegrationError
 from engine_model.crank.crankshaft import natural_frequencies
 from engine_model.engine.trace_sets import file_outputs
@@ -25,7 +28,7 @@ from engine_model.output.plots import plot_cycles
 from engine_model.output.staging import Staging
 from engine_model.output.trace import write_trace
 from engine_model.simulation import Simulation, SolverSettings
-from engine_model.simulation.transient import idas_message
+from engine_model.simulation.transient import idas_message, precompile_transient
 
 #: speeds below / above which a run ends as stalled / over-speed [rpm]
 STALL_RPM, OVERSPEED_RPM = 300.0, 3000.0
@@ -60,6 +63,8 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
     """
     sim = Simulation.from_scenario(scenario, solver or SolverSettings())
     stage = Staging(Path(out), force)
+    # the transient model does not depend on the steady solution: compile it meanwhile
+    background = _start_precompile(sim, scenario.run, trace, log)
     started = time.perf_counter()
     started_utc = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     step = "the initial steady state"
@@ -71,6 +76,8 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
                 log(f"engine-model: warning: the initial steady state did not converge in "
                     f"{steady.cycles} cycles; the run starts from its last cycle")
             step = "the transient"
+            _finish_precompile(background, log)
+            background = None
             res = sim.transient(speed_rpm=run.initial_speed_rpm,
                                 load_initial=run.initial_load_fraction,
                                 load_profile=scenario.load_fraction, cycles=run.cycles,
@@ -91,10 +98,12 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
                            stage.tmp / "run_info.json")
         stage.commit()
     except KeyboardInterrupt:
+        _finish_precompile(background, log, cancel=True)
         stage.abandon()
         raise KeyboardInterrupt(f"interrupted; {stage.kept_message()}; the unfinished run in "
                                 f"{stage.tmp} was removed") from None
     except BaseException as err:
+        _finish_precompile(background, log, cancel=True)
         stage.abandon()
         if isinstance(err, Exception) and not isinstance(err, (ValueError, KeyError, OSError,
                                                                StepFailed)):
@@ -104,6 +113,43 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
                              ) from err
         raise
     return RunOutcome(res, summary, Path(out), res.complete)
+
+
+def _precompile_worker(sim, speed_rpm, load_initial, trace):
+    return precompile_transient(sim, speed_rpm=speed_rpm, load_initial=load_initial,
+                                trace=trace)
+
+
+def _start_precompile(sim, run, trace, log):
+    """Compile the transient model in a separate process (None when nothing is compiled)."""
+    if not sim.solver.compiled or compile_disabled():
+        return None
+    try:
+        compiler_command()
+    except CompileError:
+        return None  # no compiler: the run goes uncompiled with the notice of core.compiled
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    if log:
+        log("engine-model: preparing the transient model's compiled code beside the steady "
+            "state (a first run compiles for about a minute; later runs find it cached)")
+    return pool, pool.submit(_precompile_worker, sim, run.initial_speed_rpm,
+                             run.initial_load_fraction, trace)
+
+
+def _finish_precompile(background, log, cancel=False):
+    """Wait for the background compile (or cancel it); a failure only costs time."""
+    if background is None:
+        return
+    pool, future = background
+    try:
+        if not cancel:
+            future.result()
+    except Exception as err:  # noqa: BLE001 - the transient compiles (or falls back) itself
+        if log:
+            log(f"engine-model: notice: the background compile failed ({type(err).__name__}: "
+                f"{err}); the transient prepares its own")
+    finally:
+        pool.shutdown(wait=not cancel, cancel_futures=True)
 
 
 def _summary(scenario, sim, res):

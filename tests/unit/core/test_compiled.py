@@ -82,8 +82,8 @@ def test_compiled_and_uncompiled_paths_agree_on_a_dae_with_algebraic_variables(c
     y_plain, _ = _run(dae, grid, compiled=False, cse=False)
     _assert_close(y_c, y_vm)
     _assert_close(y_vm, y_plain)
-    # one library per model, reused
-    assert len(list(cache.glob("*.so"))) == 1
+    # per model one library for the residual and its Jacobian and one for the outputs, reused
+    assert len(list(cache.glob("*.so"))) == 2
     stats = {}
     build_integrator(dae, grid, compiled=True, stats=stats)
     assert "built" not in stats

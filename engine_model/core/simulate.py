@@ -32,6 +32,11 @@ from engine_model.core.results import SimulationResult
 LINEAR_SOLVER = "csparse"
 
 
+#: IDAS counters :class:`Simulator` sums over its calls: steps, residual evaluations,
+#: Jacobian evaluations (linear-solver setups), error-test and Newton convergence failures
+STAT_KEYS = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
+
+
 class IntegrationError(RuntimeError):
     """IDAS failed; carries the time reached when known."""
 
@@ -120,8 +125,20 @@ class Simulator:
                                                     options=options, compiled=compiled,
                                                     cse=cse)
         self.names = dae.select(outputs)
+        #: IDAS's counters summed over every :meth:`run` (see :data:`STAT_KEYS`)
+        self.totals = dict.fromkeys(STAT_KEYS, 0)
+        self.totals["calls"] = 0
         n = self.t_grid.size
         self.fout = dae.output_function(self.names).map(n)
+
+    def _count(self):
+        try:
+            st = self.F.stats()
+        except RuntimeError:  # no statistics (a call that failed before IDAS ran)
+            st = {}
+        for key in STAT_KEYS:
+            self.totals[key] += int(st.get(key, 0))
+        self.totals["calls"] += 1
 
     def run(self, *, x0=None, z0=None, p=None, u=None, t_offset=0.0) -> SimulationResult:
         dae, t_grid, xn, zn = self.dae, self.t_grid, self.xn, self.zn
@@ -134,9 +151,11 @@ class Simulator:
                 sol = self.F(x0=xv / xn, z0=zv / zn if len(zn) else ca.DM(0, 1), p=pv,
                              u=useg if useg.size else ca.DM(0, t_grid.size - 1))
         except RuntimeError as err:
+            self._count()
             if watch.hit:
                 raise KeyboardInterrupt from err
             raise IntegrationError(f"IDAS failed: {err}") from err
+        self._count()
         if watch.hit:
             # IDAS may take the interrupted residual as a recoverable failure, retry the step
             # and finish: the press must still end the run

@@ -29,6 +29,10 @@ class SolverSettings:
     #: engine_model.core.compiled); off by default until parameters stay symbolic, since
     #: each new model (operating point, parameter value) costs a ~37 s compile
     compiled: object = False
+    #: further options of CasADi's IDAS plugin for the cycle-by-cycle drivers, as
+    #: (name, value) pairs (a tuple keeps the settings hashable), e.g.
+    #: (("max_order", 3),); they override the drivers' own
+    idas_options: tuple = ()
 
     def __post_init__(self):
         checks = {"rtol": (self.rtol, 0.0, 0.1), "atol": (self.atol, 0.0, 1.0),
@@ -44,6 +48,13 @@ class SolverSettings:
         if self.compiled not in (False, True, "auto"):
             raise ValueError(f"solver setting compiled = {self.compiled!r}: choose False, True "
                              "or 'auto'")
+        try:
+            opts = dict(self.idas_options)
+        except (TypeError, ValueError):
+            opts = None
+        if opts is None or not all(isinstance(k, str) for k in opts):
+            raise ValueError(f"solver setting idas_options = {self.idas_options!r}: give "
+                             "(name, value) pairs")
         n = 720.0 / self.output_step_deg
         if abs(n - round(n)) > 1e-9:
             raise ValueError(f"solver setting output_step_deg = {self.output_step_deg!r} deg: "
@@ -53,6 +64,10 @@ class SolverSettings:
     def points_per_cycle(self) -> int:
         """Output points of one 720 deg cycle, both ends included."""
         return int(round(720.0 / self.output_step_deg)) + 1
+
+    def integrator_options(self) -> dict:
+        """IDAS options (CasADi's names) of the cycle-by-cycle drivers."""
+        return dict(self.idas_options)
 
     def replace(self, **changes):
         return replace(self, **changes)

@@ -222,6 +222,7 @@ def solve_steady(sim, speed_rpm, load_fraction=None, *, torque=None, fuel=None,
     outs = _outputs(n_cylinders) + [n for n in dae.x_names]
     outs += [n for n in balance_layout(dae, cyl_names).names if n not in outs]
     integ = Simulator(dae, grid, outputs=outs, rtol=solver.rtol, atol=solver.atol,
+                      options=solver.integrator_options(),
                       max_num_steps=solver.steady_max_steps_per_cycle,
                       compiled=solver.compiled)
     x = dict(x0) if x0 else None

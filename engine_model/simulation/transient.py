@@ -84,12 +84,24 @@ def furthest_from_nominal(dae, x, n=3):
     return rows[:n]
 
 
-def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max_num_steps, err):
-    """Integrate a failed chunk in pieces; returns (joined results or None, failure or None)."""
+def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max_num_steps, err,
+                     options=None, compiled=False, totals=None):
+    """Integrate a failed chunk in pieces; returns (joined results or None, failure or None).
+
+    ``totals``, a dict, receives the pieces' IDAS counters."""
     n_int = local.size - 1
     step = n_int // RETRY_PIECES
     sub = Simulator(dae, local[:step + 1], outputs=outputs, rtol=rtol, atol=atol,
-                    max_num_steps=max_num_steps)
+                    max_num_steps=max_num_steps, options=options, compiled=compiled)
+    try:
+        return _run_pieces(sub, dae, local, step, x, u, p_values, t_now, err)
+    finally:
+        if totals is not None:
+            for key, val in sub.totals.items():
+                totals[key] = totals.get(key, 0) + val
+
+
+def _run_pieces(sub, dae, local, step, x, u, p_values, t_now, err):
     parts, x_here, message = [], dict(x), None
     for j in range(RETRY_PIECES):
         seg = {k: np.asarray(val)[j * step:(j + 1) * step] for k, val in u.items()}
@@ -194,6 +206,9 @@ class TransientResult:
     trace_level: str = "standard"
     #: the ParameterSet the run used (what the analysis reads geometry and LHV from)
     parameters: object = None
+    #: IDAS's counters summed over the run (steps, residual and Jacobian evaluations,
+    #: failures, calls; see engine_model.core.simulate.STAT_KEYS) and the seconds spent in it
+    solver_stats: dict = field(default_factory=dict)
 
 
 def _progress(k, n, cycle_row, started, stream=sys.stderr):
@@ -254,8 +269,9 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     sim_outputs = outs + [n for n in dae.x_names if n not in outs]
     integ = Simulator(dae, local, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
                       max_num_steps=solver.max_steps_per_cycle,
-                      compiled=solver.compiled)
-    failure = None
+                      compiled=solver.compiled, options=solver.integrator_options())
+    retry_totals = {}
+    failure, integ_wall = None, 0.0
     # chunks last one cycle at the initial speed; run until the crank has turned through the
     # requested number of whole cycles (a drooping engine needs a chunk or two more)
     k = 0
@@ -266,13 +282,15 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
         u = {"load_fraction.value": np.array([load_profile(tt) for tt in mid])}
         try:
             res = integ.run(x0=x, u=u, p=p_values, t_offset=t_now)
+            integ_wall += res.wall_time
         except IntegrationError as err:
             if log is not None:
                 log(f"IDAS failed in chunk {k} ({idas_message(err)}); retrying it in "
                     f"{RETRY_PIECES} pieces")
             res, failure = _retry_in_pieces(dae, local, sim_outputs, x, u, p_values, t_now,
                                             solver.rtol, solver.atol, solver.max_steps_per_cycle,
-                                            err)
+                                            err, options=solver.integrator_options(),
+                                            compiled=solver.compiled, totals=retry_totals)
             if failure is not None:
                 if res is not None:  # the pieces that got through
                     _append_chunk(chunks, outs, res)
@@ -302,6 +320,10 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
             break
     trace = {n: np.concatenate(chunks[n]) for n in chunks if chunks[n]}
     units = {n: dae.unit(n) for n in outs}
+    stats = dict(integ.totals)
+    for key, val in retry_totals.items():
+        stats[key] = stats.get(key, 0) + val
+    stats["integration_wall_s"] = integ_wall
     return TransientResult(trace, units, complete, reason, start.steady, dae, cyl_names, swept,
                            _time.perf_counter() - started, x, None, failure, start,
-                           trace_level=level, parameters=params)
+                           trace_level=level, parameters=params, solver_stats=stats)

@@ -57,6 +57,12 @@ class _Pieces:
         return np.concatenate([ps[0][name]] + [p[name][1:] for p in ps[1:]])
 
 
+def _algebraic_end(dae, res):
+    """The algebraic variables at the last point of a chunk (the next chunk's start guess)."""
+    z = {n: float(res[n][-1]) for n in dae.z_names}
+    return z if all(map(math.isfinite, z.values())) else None
+
+
 def _append_chunk(chunks, names, res):
     """Append a chunk's trace to ``chunks``, dropping its first point (the last one before)."""
     first = not chunks["time"]
@@ -85,7 +91,7 @@ def furthest_from_nominal(dae, x, n=3):
 
 
 def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max_num_steps, err,
-                     options=None, compiled=False, totals=None):
+                     options=None, compiled=False, totals=None, z=None):
     """Integrate a failed chunk in pieces; returns (joined results or None, failure or None).
 
     ``totals``, a dict, receives the pieces' IDAS counters."""
@@ -94,24 +100,25 @@ def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max
     sub = Simulator(dae, local[:step + 1], outputs=outputs, rtol=rtol, atol=atol,
                     max_num_steps=max_num_steps, options=options, compiled=compiled)
     try:
-        return _run_pieces(sub, dae, local, step, x, u, p_values, t_now, err)
+        return _run_pieces(sub, dae, local, step, x, z, u, p_values, t_now, err)
     finally:
         if totals is not None:
             for key, val in sub.totals.items():
                 totals[key] = totals.get(key, 0) + val
 
 
-def _run_pieces(sub, dae, local, step, x, u, p_values, t_now, err):
-    parts, x_here, message = [], dict(x), None
+def _run_pieces(sub, dae, local, step, x, z, u, p_values, t_now, err):
+    parts, x_here, z_here, message = [], dict(x), z, None
     for j in range(RETRY_PIECES):
         seg = {k: np.asarray(val)[j * step:(j + 1) * step] for k, val in u.items()}
         try:
-            r = sub.run(x0=x_here, u=seg, p=p_values, t_offset=t_now + local[j * step])
+            r = sub.run(x0=x_here, z0=z_here, u=seg, p=p_values, t_offset=t_now + local[j * step])
         except IntegrationError as e:
             message = idas_message(e)
             break
         parts.append(r)
         x_here = {nm: float(r[nm][-1]) for nm in dae.x_names}
+        z_here = _algebraic_end(dae, r)
     res = _Pieces(parts) if parts else None
     if message is None:
         return res, None
@@ -266,12 +273,17 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     n_cylinders = len(cyl_names)
     swept = n_cylinders * kin.swept_volume(v("geometry.bore"), v("geometry.crank_radius"))
     local = np.linspace(0.0, start.period, solver.points_per_cycle)
-    sim_outputs = outs + [n for n in dae.x_names if n not in outs]
+    sim_outputs = outs + [n for n in dae.x_names + dae.z_names if n not in outs]
     integ = Simulator(dae, local, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
                       max_num_steps=solver.max_steps_per_cycle,
                       compiled=solver.compiled, options=solver.integrator_options())
     retry_totals = {}
     failure, integ_wall = None, 0.0
+    # the algebraic variables at the end of a chunk are the next chunk's start guess: IDAS's
+    # consistent-initialisation (IDACalcIC) at every call then starts from consistent values
+    # instead of the model's start values (measured, 10 cycles at rtol 3e-6: about 300 fewer
+    # residual evaluations per chunk, 9 %, the cost of one 10-cycle call; steps unchanged)
+    z = None
     # chunks last one cycle at the initial speed; run until the crank has turned through the
     # requested number of whole cycles (a drooping engine needs a chunk or two more)
     k = 0
@@ -281,7 +293,7 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
         mid = 0.5 * (grid[1:] + grid[:-1])
         u = {"load_fraction.value": np.array([load_profile(tt) for tt in mid])}
         try:
-            res = integ.run(x0=x, u=u, p=p_values, t_offset=t_now)
+            res = integ.run(x0=x, z0=z, u=u, p=p_values, t_offset=t_now)
             integ_wall += res.wall_time
         except IntegrationError as err:
             if log is not None:
@@ -290,7 +302,8 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
             res, failure = _retry_in_pieces(dae, local, sim_outputs, x, u, p_values, t_now,
                                             solver.rtol, solver.atol, solver.max_steps_per_cycle,
                                             err, options=solver.integrator_options(),
-                                            compiled=solver.compiled, totals=retry_totals)
+                                            compiled=solver.compiled, totals=retry_totals,
+                                            z=z)
             if failure is not None:
                 if res is not None:  # the pieces that got through
                     _append_chunk(chunks, outs, res)
@@ -298,6 +311,7 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
                 break
         _append_chunk(chunks, outs, res)
         x = {n: float(res[n][-1]) for n in dae.x_names}
+        z = _algebraic_end(dae, res)
         t_now = grid[-1]
         w_now = float(res["crank.w"][-1])
         row = {"cycle": k, "speed_rpm": float(np.mean(res["crank.w"])) / RPM,

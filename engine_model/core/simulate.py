@@ -134,7 +134,7 @@ class Simulator:
     def _count(self):
         try:
             st = self.F.stats()
-        except RuntimeError:  # no statistics (a call that failed before IDAS ran)
+        except Exception:  # no statistics (a call that failed before IDAS ran, a stand-in F)
             st = {}
         for key in STAT_KEYS:
             self.totals[key] += int(st.get(key, 0))

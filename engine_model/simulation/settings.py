@@ -17,8 +17,20 @@ class SolverSettings:
     its IDAS step limit per cycle.
     """
 
-    rtol: float = 1e-6
-    atol: float = 1e-8
+    #: Tolerances chosen by benchmarks/convergence.py (the 10 -> 75 % load step at 1180 rpm,
+    #: compiled, worst cycle against a run at rtol 1e-8 / atol 1e-10, which itself agrees with
+    #: 1e-9 to 4e-5 rpm).  rtol 3e-6 / atol 3e-8, 120 cycles, default models: speed 0.0010 rpm,
+    #: peak pressure 0.005 bar, boost 0.001 %, mass balance 3.0e-6 (1.2e-6 at 1e-6; the
+    #: trapezoid floor of the reference is 1.2e-6), energy 6.8e-5 (5.9e-5); per cycle 1,800
+    #: IDAS steps, 3,420 residual and 290 Jacobian evaluations (1e-6: 2,260 / 4,210 / 320).
+    #: Fullest models (12 cycles): 0.0022 rpm, 0.005 bar, mass 7.4e-7 (9.0e-7), 2,060 steps,
+    #: 3,550 residuals, 250 Jacobians (2,500 / 4,260 / 290).  atol matters: at rtol 1e-5, atol
+    #: 1e-6 / 1e-7 / 1e-8 / 1e-9 give mass balances 1.4e-5 / 7.0e-6 / 4.4e-6 / 1.9e-6 for 1,280 /
+    #: 1,480 / 1,650 / 1,830 steps; rtol 1e-4 misses the 0.02 rpm target on the fullest
+    #: models (0.076 rpm).  Looser settings trade mass-balance closure for steps about
+    #: linearly; 3e-6 / 3e-8 keeps the balances at today's order.
+    rtol: float = 3e-6
+    atol: float = 3e-8
     max_steps_per_cycle: int = 20000
     output_step_deg: float = 1.0
     steady_max_cycles: int = 40

@@ -118,15 +118,21 @@ class FlatDAE:
         return ca.Function("dae", [t, x, z, p, u], [_vc(self.ode), _vc(self.alg)],
                            ["t", "x", "z", "p", "u"], ["ode", "alg"])
 
-    def output_function(self, names):
-        """CasADi Function (t, x, z, p, u) -> the named variables, stacked."""
+    def output_function(self, names, cse=False):
+        """CasADi Function (t, x, z, p, u) -> the named variables, stacked.
+
+        ``cse``: merge repeated subexpressions first (``casadi.cse``; the values agree to
+        round-off).  The transient's per-degree trace (437 outputs of the six-cylinder
+        engine) shrinks from 80,781 to 28,062 instructions, 0.38 -> 0.17 s per cycle of 721
+        points: without it the trace cost about as much as the integration itself."""
         t, x, z, p, u = self.symbols()
         missing = [n for n in names if n not in self.outputs]
         if missing:
             raise KeyError(self._unknown(missing[0]))
-        return ca.Function("outputs", [t, x, z, p, u],
-                           [_vc([self.outputs[n] for n in names])],
-                           ["t", "x", "z", "p", "u"], ["y"])
+        y = _vc([self.outputs[n] for n in names])
+        if cse and isinstance(y, ca.SX):
+            y = ca.cse(y)
+        return ca.Function("outputs", [t, x, z, p, u], [y], ["t", "x", "z", "p", "u"], ["y"])
 
     def expression(self, name):
         """The symbolic expression of a named variable, in (t, x, z, p, u)."""

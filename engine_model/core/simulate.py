@@ -129,7 +129,7 @@ class Simulator:
         self.totals = dict.fromkeys(STAT_KEYS, 0)
         self.totals["calls"] = 0
         n = self.t_grid.size
-        self.fout = dae.output_function(self.names).map(n)
+        self.fout = dae.output_function(self.names, cse=cse).map(n)
 
     def _count(self):
         try:

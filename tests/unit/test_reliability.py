@@ -133,9 +133,11 @@ def test_a_chunk_that_fails_whole_is_retried_in_pieces_and_the_run_goes_on(engin
     assert t.shape == t0.shape and np.all(np.diff(t) > 0)  # pieces joined without repeats
     np.testing.assert_allclose(t, t0, rtol=0, atol=1e-12)
     for got, ref in zip(res.cycles, base.cycles):
-        # a restarted integrator differs by its tolerance only
+        # a restarted integrator differs by its tolerance only (the boost: by IDAS's rtol,
+        # 1e-6 when that was the default; 1.5e-6 measured at rtol 3e-6)
         assert got["speed_rpm"] == pytest.approx(ref["speed_rpm"], abs=1e-3)
-        assert got["boost_bar"] == pytest.approx(ref["boost_bar"], rel=1e-6)
+        assert got["boost_bar"] == pytest.approx(ref["boost_bar"],
+                                                 rel=max(1e-6, engine["sim"].solver.rtol))
 
 
 def test_stall_and_over_speed_end_cleanly_with_readable_results(engine, tmp_path):

@@ -118,7 +118,7 @@ def _run_pieces(sub, dae, local, step, x, z, u, p_values, t_now, err):
             break
         parts.append(r)
         x_here = {nm: float(r[nm][-1]) for nm in dae.x_names}
-        z_here = _algebraic_end(dae, r)
+        z_here = _algebraic_end(dae, r) if z is not None else None
     res = _Pieces(parts) if parts else None
     if message is None:
         return res, None
@@ -311,7 +311,7 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
                 break
         _append_chunk(chunks, outs, res)
         x = {n: float(res[n][-1]) for n in dae.x_names}
-        z = _algebraic_end(dae, res)
+        z = _algebraic_end(dae, res) if solver.carry_algebraic else None
         t_now = grid[-1]
         w_now = float(res["crank.w"][-1])
         row = {"cycle": k, "speed_rpm": float(np.mean(res["crank.w"])) / RPM,

@@ -3,9 +3,10 @@ of the code before it, at equal solver settings (issue 12, acceptance 5).
 
 The golden files were written by commit ff504ee (see golden/README.md); the run here is the
 same: the 10 -> 75 % step, 6 steady cycles, 3 transient cycles, rtol 1e-6, atol 1e-8.
-Those tolerances are pinned here (they were SolverSettings' defaults then; the defaults
-have changed since, see engine_model/simulation/settings.py), so the test keeps comparing
-the restructured code with the old one at equal settings.
+Those tolerances, and chunks that start from the model's algebraic start values, are
+pinned here (they were SolverSettings' defaults then; the defaults have changed since, see
+engine_model/simulation/settings.py), so the test keeps comparing the restructured code
+with the old one at equal settings.
 """
 from __future__ import annotations
 
@@ -52,7 +53,7 @@ def run(tmp_path_factory):
     sc = apply_sets(load_scenario(ROOT / "scenarios" / "load_increase_10_75.toml"),
                     ["run.cycles=3"])
     # the settings the golden files were made with (not today's defaults)
-    solver = SolverSettings(rtol=1e-6, atol=1e-8, steady_max_cycles=6)
+    solver = SolverSettings(rtol=1e-6, atol=1e-8, carry_algebraic=False, steady_max_cycles=6)
     run_scenario(sc, out, solver=solver, progress=False)
     return out
 

@@ -32,6 +32,11 @@ from engine_model.core.results import SimulationResult
 LINEAR_SOLVER = "csparse"
 
 
+#: IDAS counters :class:`Simulator` sums over its calls: steps, residual evaluations,
+#: Jacobian evaluations (linear-solver setups), error-test and Newton convergence failures
+STAT_KEYS = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
+
+
 class IntegrationError(RuntimeError):
     """IDAS failed; carries the time reached when known."""
 
@@ -130,6 +135,9 @@ class Simulator:
                                                     options=options, compiled=compiled,
                                                     cse=cse)
         self.names = dae.select(outputs)
+        #: IDAS's counters summed over every :meth:`run` (see :data:`STAT_KEYS`)
+        self.totals = dict.fromkeys(STAT_KEYS, 0)
+        self.totals["calls"] = 0
         n = self.t_grid.size
         # the outputs on the trace grid cost as much as the integration when interpreted: the
         # same cse and compilation as the residual (no derivatives: nothing differentiates them)
@@ -144,6 +152,15 @@ class Simulator:
             self._z_solver = _z_solver(self.dae)
         return np.array(self._z_solver(z_guess, t, x, p, u)).ravel()
 
+    def _count(self):
+        try:
+            st = self.F.stats()
+        except Exception:  # no statistics (a call that failed before IDAS ran, a stand-in F)
+            st = {}
+        for key in STAT_KEYS:
+            self.totals[key] += int(st.get(key, 0))
+        self.totals["calls"] += 1
+
     def run(self, *, x0=None, z0=None, p=None, u=None, t_offset=0.0) -> SimulationResult:
         dae, t_grid, xn, zn = self.dae, self.t_grid, self.xn, self.zn
         xv, zv, pv = dae.x0(x0), dae.z0(z0), dae.p0(p)
@@ -155,9 +172,11 @@ class Simulator:
                 sol = self.F(x0=xv / xn, z0=zv / zn if len(zn) else ca.DM(0, 1), p=pv,
                              u=useg if useg.size else ca.DM(0, t_grid.size - 1))
         except RuntimeError as err:
+            self._count()
             if watch.hit:
                 raise KeyboardInterrupt from err
             raise IntegrationError(f"IDAS failed: {err}") from err
+        self._count()
         if watch.hit:
             # IDAS may take the interrupted residual as a recoverable failure, retry the step
             # and finish: the press must still end the run

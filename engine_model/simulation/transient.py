@@ -58,6 +58,12 @@ class _Pieces:
         return np.concatenate([ps[0][name]] + [p[name][1:] for p in ps[1:]])
 
 
+def _algebraic_end(dae, res):
+    """The algebraic variables at the last point of a chunk (the next chunk's start guess)."""
+    z = {n: float(res[n][-1]) for n in dae.z_names}
+    return z if all(map(math.isfinite, z.values())) else None
+
+
 def _append_chunk(chunks, names, res):
     """Append a chunk's trace to ``chunks``, dropping its first point (the last one before)."""
     first = not chunks["time"]
@@ -85,22 +91,35 @@ def furthest_from_nominal(dae, x, n=3):
     return rows[:n]
 
 
-def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max_num_steps, err):
-    """Integrate a failed chunk in pieces; returns (joined results or None, failure or None)."""
+def _retry_in_pieces(dae, local, outputs, x, u, p_values, t_now, rtol, atol, max_num_steps, err,
+                     options=None, compiled=False, totals=None, z=None):
+    """Integrate a failed chunk in pieces; returns (joined results or None, failure or None).
+
+    ``totals``, a dict, receives the pieces' IDAS counters."""
     n_int = local.size - 1
     step = n_int // RETRY_PIECES
     sub = Simulator(dae, local[:step + 1], outputs=outputs, rtol=rtol, atol=atol,
-                    max_num_steps=max_num_steps)
-    parts, x_here, message = [], dict(x), None
+                    max_num_steps=max_num_steps, options=options, compiled=compiled)
+    try:
+        return _run_pieces(sub, dae, local, step, x, z, u, p_values, t_now, err)
+    finally:
+        if totals is not None:
+            for key, val in sub.totals.items():
+                totals[key] = totals.get(key, 0) + val
+
+
+def _run_pieces(sub, dae, local, step, x, z, u, p_values, t_now, err):
+    parts, x_here, z_here, message = [], dict(x), z, None
     for j in range(RETRY_PIECES):
         seg = {k: np.asarray(val)[j * step:(j + 1) * step] for k, val in u.items()}
         try:
-            r = sub.run(x0=x_here, u=seg, p=p_values, t_offset=t_now + local[j * step])
+            r = sub.run(x0=x_here, z0=z_here, u=seg, p=p_values, t_offset=t_now + local[j * step])
         except IntegrationError as e:
             message = idas_message(e)
             break
         parts.append(r)
         x_here = {nm: float(r[nm][-1]) for nm in dae.x_names}
+        z_here = _algebraic_end(dae, r) if z is not None else None
     res = _Pieces(parts) if parts else None
     if message is None:
         return res, None
@@ -175,7 +194,7 @@ def transient_outputs(dae, level, cylinders):
     # trace level adds to what the cycle table and the balances always need
     add_balance_outputs(dae, cylinders)
     outs = trace_outputs(dae, level, cylinders)
-    return outs, outs + [n for n in dae.x_names if n not in outs]
+    return outs, outs + [n for n in dae.x_names + dae.z_names if n not in outs]
 
 
 def precompile_transient(sim, *, speed_rpm, load_initial, trace="standard"):
@@ -242,6 +261,9 @@ class TransientResult:
     trace_level: str = "standard"
     #: the ParameterSet the run used (what the analysis reads geometry and LHV from)
     parameters: object = None
+    #: IDAS's counters summed over the run (steps, residual and Jacobian evaluations,
+    #: failures, calls; see engine_model.core.simulate.STAT_KEYS) and the seconds spent in it
+    solver_stats: dict = field(default_factory=dict)
 
 
 def _progress(k, n, cycle_row, started, stream=sys.stderr):
@@ -300,8 +322,14 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     local = np.linspace(0.0, start.period, solver.points_per_cycle)
     integ = Simulator(dae, local, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
                       max_num_steps=solver.max_steps_per_cycle,
-                      compiled=solver.compiled)
-    failure = None
+                      compiled=solver.compiled, options=solver.integrator_options())
+    retry_totals = {}
+    failure, integ_wall = None, 0.0
+    # the algebraic variables at the end of a chunk are the next chunk's start guess: IDAS's
+    # consistent-initialisation (IDACalcIC) at every call then starts from consistent values
+    # instead of the model's start values (measured, 10 cycles at rtol 3e-6: about 300 fewer
+    # residual evaluations per chunk, 9 %, the cost of one 10-cycle call; steps unchanged)
+    z = None
     # chunks last one cycle at the initial speed; run until the crank has turned through the
     # requested number of whole cycles (a drooping engine needs a chunk or two more)
     k = 0
@@ -311,14 +339,17 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
         mid = 0.5 * (grid[1:] + grid[:-1])
         u = {"load_fraction.value": np.array([load_profile(tt) for tt in mid])}
         try:
-            res = integ.run(x0=x, u=u, p=p_values, t_offset=t_now)
+            res = integ.run(x0=x, z0=z, u=u, p=p_values, t_offset=t_now)
+            integ_wall += res.wall_time
         except IntegrationError as err:
             if log is not None:
                 log(f"IDAS failed in chunk {k} ({idas_message(err)}); retrying it in "
                     f"{RETRY_PIECES} pieces")
             res, failure = _retry_in_pieces(dae, local, sim_outputs, x, u, p_values, t_now,
                                             solver.rtol, solver.atol, solver.max_steps_per_cycle,
-                                            err)
+                                            err, options=solver.integrator_options(),
+                                            compiled=solver.compiled, totals=retry_totals,
+                                            z=z)
             if failure is not None:
                 if res is not None:  # the pieces that got through
                     _append_chunk(chunks, outs, res)
@@ -326,6 +357,7 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
                 break
         _append_chunk(chunks, outs, res)
         x = {n: float(res[n][-1]) for n in dae.x_names}
+        z = _algebraic_end(dae, res) if solver.carry_algebraic else None
         t_now = grid[-1]
         w_now = float(res["crank.w"][-1])
         row = {"cycle": k, "speed_rpm": float(np.mean(res["crank.w"])) / RPM,
@@ -348,6 +380,10 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
             break
     trace = {n: np.concatenate(chunks[n]) for n in chunks if chunks[n]}
     units = {n: dae.unit(n) for n in outs}
+    stats = dict(integ.totals)
+    for key, val in retry_totals.items():
+        stats[key] = stats.get(key, 0) + val
+    stats["integration_wall_s"] = integ_wall
     return TransientResult(trace, units, complete, reason, start.steady, dae, cyl_names, swept,
                            _time.perf_counter() - started, x, None, failure, start,
-                           trace_level=level, parameters=params)
+                           trace_level=level, parameters=params, solver_stats=stats)

@@ -7,9 +7,8 @@ import pytest
 from engine_model.analysis.balances import steady_balances
 from engine_model.engine.options import ModelOptions
 from engine_model.parameters import load_parameter_set
-from engine_model.simulation import Simulation, SolverSettings
+from engine_model.simulation import Simulation, SolverSettings, steady_cache
 from engine_model.simulation import steady as steady_module
-from engine_model.simulation import steady_cache
 
 
 @pytest.fixture

@@ -61,16 +61,28 @@ class ReducedODE:
         out = self.res(t, x, z, self.p, self.u)
         return np.array(out[0]).ravel(), np.array(out[1]).ravel()
 
-    def _blocks(self, t, x, z):
-        """(f_x, f_z, g_x, g_z) as dense arrays at (t, x, z)."""
+    def _blocks(self, t, x, z, sparse=False):
+        """(f_x, f_z, g_x, g_z) at (t, x, z): dense arrays, or with ``sparse`` f_x, f_z and g_x
+        as scipy.sparse CSC matrices (g_z stays dense: it is small)."""
+        import scipy.sparse as sps
         self.n_jac_eval += 1
         args = [t, x, z, self.p, self.u]
         outs = [self.res.sparsity_out(i) for i in range(self.res.n_out())]
         out = self.jac(*args, *[ca.DM(sp) for sp in outs])
-        get = (lambda k, shape: np.array(ca.densify(out[self._idx[k]]))
-               if k in self._idx else np.zeros(shape))
-        return (get("jac_ode_x", (self.nx, self.nx)), get("jac_ode_z", (self.nx, self.nz)),
-                get("jac_alg_x", (self.nz, self.nx)), get("jac_alg_z", (self.nz, self.nz)))
+
+        def get(k, shape, as_sparse):
+            if k not in self._idx:
+                return sps.csc_matrix(shape) if as_sparse else np.zeros(shape)
+            m = out[self._idx[k]]
+            if as_sparse:
+                sp = m.sparsity()
+                return sps.csc_matrix((np.array(m.nonzeros()), sp.row(), sp.colind()),
+                                      shape=shape)
+            return np.array(ca.densify(m))
+        return (get("jac_ode_x", (self.nx, self.nx), sparse),
+                get("jac_ode_z", (self.nx, self.nz), sparse),
+                get("jac_alg_x", (self.nz, self.nx), sparse),
+                get("jac_alg_z", (self.nz, self.nz), False))
 
     def _factor(self, t, x, z):
         import scipy.linalg as sla
@@ -99,7 +111,7 @@ class ReducedODE:
             if size <= self.tol:
                 self.z = z
                 return z
-            if size > 1e-3 or size > 0.2 * prev:
+            if size > 0.1 or size > 0.2 * prev:
                 # far from the root, or slow contraction with a factorisation from elsewhere:
                 # refresh it here (plain Newton until the steps are small)
                 self._factor(t, x, z)
@@ -121,15 +133,27 @@ class ReducedODE:
 
     def jacobian(self, t, x):
         """d f(t, x, z(x)) / dx = f_x - f_z g_z^-1 g_x (dense); refreshes the LU of g_z."""
+        return self._jacobian(t, x, False)
+
+    def jacobian_sparse(self, t, x):
+        """The same as a scipy.sparse CSC matrix (what BDF factorises with splu)."""
+        return self._jacobian(t, x, True)
+
+    def _jacobian(self, t, x, sparse):
         import scipy.linalg as sla
+        import scipy.sparse as sps
         self.n_jac += 1
         self._check_deadline()
         z = self.z_of(t, x)
-        fx, fz, gx, gz = self._blocks(t, x, z)
+        fx, fz, gx, gz = self._blocks(t, x, z, sparse)
         if self.nz == 0:
             return fx
         self._lu = sla.lu_factor(gz)
         self.n_refactor += 1
+        if sparse:
+            # f_z has few columns (nz): f_z (g_z^-1 g_x) stays as sparse as the rows f_z touches
+            w = sla.lu_solve(self._lu, gx.toarray())
+            return sps.csc_matrix(fx - fz @ sps.csr_matrix(w))
         return fx - fz @ sla.lu_solve(self._lu, gx)
 
     def counters(self):

@@ -212,11 +212,17 @@ class Bench:
                                        str(a.long_cycles)], a.timeout * 6)
             self.derive_long()
         if not a.no_cli:
-            for compiled_on in (False, True):
-                cache = self.tmp / ("cli_cache_compiled" if compiled_on else "cli_cache")
+            for item in a.cli:
+                compiled_on = item.startswith("auto")
+                if compiled_on:
+                    # without auto_cold, auto_warm uses the benchmark's cache (warm from the
+                    # set-up tasks: the scenario's models are the default case's)
+                    cache = (self.tmp / "cli_cache_compiled" if "auto_cold" in a.cli
+                             else self.cache_dir)
+                else:
+                    cache = self.tmp / "cli_cache"
                 tag = "cli_compiled_auto" if compiled_on else "cli"
-                self.cli(f"{tag}_cold", cache, compiled_on, a.timeout * 2)
-                self.cli(f"{tag}_warm", cache, compiled_on, a.timeout * 2)
+                self.cli(f"{tag}_{item.split('_')[-1]}", cache, compiled_on, a.timeout * 2)
         self.results["meta"]["finished"] = _dt.datetime.now().isoformat(timespec="seconds")
         self.results["meta"]["loadavg_end"] = loadavg()
         self.save()
@@ -311,8 +317,12 @@ class Bench:
             k = len(unc["chunk_walls_s"])
             cw = sum(main["chunk_walls_s"][:k]) / k
             uw = sum(unc["chunk_walls_s"]) / k
+            ci = sum(main["chunk_idas_walls_s"][:k]) / k
+            ui = sum(unc["chunk_idas_walls_s"]) / k
             d["uncompiled"] = {"cycles": k, "wall_per_cycle_s": uw,
                                "compiled_wall_per_cycle_s": cw, "speedup": uw / cw,
+                               "idas_wall_per_cycle_s": ui, "compiled_idas_wall_per_cycle_s": ci,
+                               "idas_speedup": ui / ci,
                                "res_speedup": (d["per_call"].get("res_uncompiled_s", math.nan)
                                                / d["per_call"].get("res_compiled_s", math.nan)),
                                "jac_speedup": (d["per_call"].get("jac_uncompiled_s", math.nan)
@@ -414,6 +424,10 @@ def render(R):
                    f"({f(un.get('cycles'))} cycles)",
              f"{f(un.get('wall_per_cycle_s'), '.2f')} vs {f(un.get('compiled_wall_per_cycle_s'), '.2f')}: "
              f"x{f(un.get('speedup'), '.2f')}"),
+            (case, "  the same, IDAS call alone (no output function) [s]",
+             f"{f(un.get('idas_wall_per_cycle_s'), '.2f')} vs "
+             f"{f(un.get('compiled_idas_wall_per_cycle_s'), '.2f')}: "
+             f"x{f(un.get('idas_speedup'), '.2f')}"),
         ]
         for k in (f"{case}/compiled", f"{case}/uncompiled", f"{case}/setup_cold",
                   f"{case}/reference"):
@@ -490,6 +504,9 @@ def main(argv=None):
     ap.add_argument("--idas-rtols", default="1e-4,1e-5,1e-6,1e-7")
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--no-cli", action="store_true")
+    ap.add_argument("--cli", default="cold,warm,auto_cold,auto_warm",
+                    help="which README-command rows: cold, warm (as the CLI runs today), "
+                         "auto_cold, auto_warm (compiled='auto' emulated)")
     ap.add_argument("--timeout", type=float, default=3600.0, help="per task [s]")
     ap.add_argument("--render", metavar="JSON", help="only print the table of a results file")
     a = ap.parse_args(argv)
@@ -505,6 +522,10 @@ def main(argv=None):
         a.long_cycles = min(a.long_cycles, 5)
     a.scipy_rtols = [float(v) for v in str(a.scipy_rtols).split(",")]
     a.idas_rtols = [float(v) for v in str(a.idas_rtols).split(",")]
+    a.cli = [v.strip() for v in a.cli.split(",") if v.strip()]
+    bad = set(a.cli) - {"cold", "warm", "auto_cold", "auto_warm"}
+    if bad:
+        ap.error(f"--cli: unknown rows {sorted(bad)}")
     Bench(a).run()
     return 0
 

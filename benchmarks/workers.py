@@ -77,6 +77,7 @@ class Probe:
         self.last = None   # (simulator, result) of the last run
         self.record_time = record_time
         self.want_z = want_z
+        self.acc = {"output_function_s": 0.0, "consistent_z_s": 0.0}
         self._install()
 
     def _timed(self, what, fn, extra=None):
@@ -129,18 +130,38 @@ class Probe:
                 orig_init(sim, dae, t_grid, **kw)
             finally:
                 probe.events.append((probe.phase, "Simulator", time.perf_counter() - t0, None))
+            fout = sim.fout
+
+            def timed_fout(*a):
+                t1 = time.perf_counter()
+                try:
+                    return fout(*a)
+                finally:
+                    probe.acc["output_function_s"] += time.perf_counter() - t1
+            sim.fout = timed_fout
 
         def run(sim, **kw):
+            before = dict(probe.acc)
             t0 = time.perf_counter()
             res = orig_run(sim, **kw)
             wall = time.perf_counter() - t0
+            spent = {k: probe.acc[k] - before[k] for k in before}
             st = {k: v for k, v in sim.F.stats().items() if isinstance(v, (int, float))}
             probe.runs.append({"phase": probe.phase, "wall_s": wall,
                                "idas_wall_s": float(res.wall_time), "stats": st,
-                               "points": int(sim.t_grid.size)})
+                               "points": int(sim.t_grid.size), **spent})
             probe.last = (sim, res)
             return res
         Sim.__init__, Sim.run = init, run
+        orig_cz = simulate.consistent_z
+
+        def consistent_z(*a, **k):
+            t1 = time.perf_counter()
+            try:
+                return orig_cz(*a, **k)
+            finally:
+                probe.acc["consistent_z_s"] += time.perf_counter() - t1
+        simulate.consistent_z = consistent_z
 
     def total(self, what, phase=None):
         return sum(s for ph, w, s, _ in self.events if w == what and (phase is None or ph == phase))
@@ -259,17 +280,22 @@ def _call_timings(sim_obj, res, dae, reps=200):
     top = blk["jac_ode_x"] - cj * ca.DM.eye(nx)
     M = ca.vertcat(ca.horzcat(top, blk["jac_ode_z"]), ca.horzcat(blk["jac_alg_x"],
                                                                   blk["jac_alg_z"])) if nz else top
-    ls = ca.Linsol("ls", "csparse", M.sparsity())
-    b = ca.DM(np.ones(nx + nz))
-    ls.sfact(M)
-    t0 = time.perf_counter()
-    for _ in range(50):
-        ls.nfact(M)
-    out["lu_factor_s"] = (time.perf_counter() - t0) / 50
-    t0 = time.perf_counter()
-    for _ in range(200):
-        ls.solve(M, b)
-    out["lu_solve_s"] = (time.perf_counter() - t0) / 200
+    # factor + k solves in one CasADi call, mapped 100 times (no Python in between):
+    # t(k) = factor + k * solve
+    A = ca.MX.sym("A", M.sparsity())
+    per = {}
+    for k in (1, 41):
+        B = ca.MX.sym("B", nx + nz, k)
+        F = ca.Function("lu", [A, B], [ca.solve(A, B, "csparse")]).map(100)
+        Bv = ca.DM(np.random.default_rng(0).normal(size=(nx + nz, 100 * k)))
+        Av = ca.repmat(M, 1, 100)
+        F(Av, Bv)
+        t0 = time.perf_counter()
+        for _ in range(3):
+            F(Av, Bv)
+        per[k] = (time.perf_counter() - t0) / 300
+    out["lu_solve_s"] = (per[41] - per[1]) / 40
+    out["lu_factor_s"] = per[1] - out["lu_solve_s"]
     out["newton_matrix_nnz"] = int(M.nnz())
     out["newton_matrix_n"] = int(nx + nz)
     return out
@@ -302,6 +328,8 @@ def task_transient(args):
            "chunk_walls_s": [r["wall_s"] for r in runs],
            "chunk_idas_walls_s": [r["idas_wall_s"] for r in runs],
            "chunk_steps": [r["stats"].get("nsteps") for r in runs],
+           "output_function_s": sum(r["output_function_s"] for r in runs),
+           "consistent_z_s": sum(r["consistent_z_s"] for r in runs),
            "chunks": len(runs), "retries": sum(1 for r in runs if r["points"] != ppc),
            "stats": harness.sum_stats([r["stats"] for r in runs]),
            "split": probe.split("transient"), "steady_load_s": steady_s,
@@ -352,9 +380,8 @@ def task_scipy(args):
     for k in range(args.cycles):
         grid = k * start.period + local
         t0 = time.perf_counter()
-        kw = {"jac": ode.jacobian}
-        if args.method == "LSODA":
-            kw["first_step"] = None
+        # BDF factorises a sparse Jacobian with SuperLU; LSODA takes dense (or banded) only
+        kw = {"jac": ode.jacobian_sparse if args.method == "BDF" else ode.jacobian}
         try:
             sol = solve_ivp(ode.rhs, (grid[0], grid[-1]), xs, method=args.method, t_eval=grid,
                             rtol=args.rtol, atol=args.atol, **kw)

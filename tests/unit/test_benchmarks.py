@@ -55,9 +55,11 @@ def test_reduction_solves_g_and_gives_the_known_solution(reduced):
     assert z[0] * zn[0] == pytest.approx(K * X0, rel=1e-10)  # Newton from a rough guess
     # the implicit-function Jacobian: d(-z(x))/dx in scaled variables = -K
     assert ode.jacobian(0.0, xs0)[0, 0] == pytest.approx(-K, rel=1e-9)
+    assert ode.jacobian_sparse(0.0, xs0).toarray()[0, 0] == pytest.approx(-K, rel=1e-9)
     t_end = 0.5
-    for method in ("BDF", "LSODA"):
-        sol = solve_ivp(ode.rhs, (0.0, t_end), xs0, method=method, jac=ode.jacobian,
+    for method, jac in (("BDF", ode.jacobian_sparse), ("BDF", ode.jacobian),
+                        ("LSODA", ode.jacobian)):
+        sol = solve_ivp(ode.rhs, (0.0, t_end), xs0, method=method, jac=jac,
                         rtol=1e-9, atol=1e-12)
         assert sol.success
         assert sol.y[0, -1] * xn[0] == pytest.approx(X0 * math.exp(-K * t_end), rel=1e-6)

@@ -112,7 +112,7 @@ class Bench:
     # ------------------------------------------------------------------ one task
     def task(self, name, worker_args, timeout):
         log(f"{name}: starting ({' '.join(worker_args)})")
-        jpath = self.tmp / f"{name}.json"
+        jpath = self.tmp / (name.replace("/", "__") + ".json")
         code, wall, rss, tail = run_child([sys.executable, str(HERE / "workers.py"),
                                            *worker_args, "--json", str(jpath)],
                                           env=self.env, timeout=timeout)
@@ -195,7 +195,8 @@ class Bench:
         log(f"benchmark: cases {cases}, {a.cycles} cycles, compile cache {self.cache_dir} "
             f"(empty), results -> {self.out}; load average {loadavg()}")
         refs = {}
-        for case in cases:
+
+        def one_case(case):
             self.task(f"{case}/setup_cold", ["setup", "--case", case], a.timeout)
             self.task(f"{case}/setup_warm", ["setup", "--case", case], a.timeout)
             refs[case] = self.reference(case, a.cycles)
@@ -205,8 +206,11 @@ class Bench:
                                              str(a.uncompiled_cycles), "--compiled", "0"],
                       a.timeout)
             self.derive_case(case, refs[case])
-        if not a.no_scipy and "default" in cases:
-            self.scipy(refs.get("default"))
+        # the default case, its SciPy comparison and the CLI rows first; further cases last
+        if "default" in cases:
+            one_case("default")
+            if not a.no_scipy:
+                self.scipy(refs.get("default"))
         if a.long:
             self.task("default/long", ["transient", "--case", "default", "--cycles",
                                        str(a.long_cycles)], a.timeout * 6)
@@ -223,6 +227,9 @@ class Bench:
                     cache = self.tmp / "cli_cache"
                 tag = "cli_compiled_auto" if compiled_on else "cli"
                 self.cli(f"{tag}_{item.split('_')[-1]}", cache, compiled_on, a.timeout * 2)
+        for case in cases:
+            if case != "default":
+                one_case(case)
         self.results["meta"]["finished"] = _dt.datetime.now().isoformat(timespec="seconds")
         self.results["meta"]["loadavg_end"] = loadavg()
         self.save()
@@ -233,46 +240,18 @@ class Bench:
     def scipy(self, ref):
         a = self.args
         n = a.scipy_cycles
-        ours, theirs = [], []
         for rtol in a.idas_rtols:
-            out = self.task(f"scipy_cmp/idas_rtol{rtol:g}",
-                            ["transient", "--case", "default", "--cycles", str(n), "--rtol",
-                             str(rtol), "--atol", str(rtol * 1e-2), "--trace", "none",
-                             "--no-record-time"], a.timeout)
-            if out.get("ok"):
-                walls = out["chunk_walls_s"][:n]
-                ours.append({"label": f"IDAS compiled rtol {rtol:g}",
-                             "wall_per_cycle_s": sum(walls) / len(walls),
-                             "accuracy": harness.accuracy(out["chunk_rows"], ref["chunk_rows"],
-                                                          upto=n) if ref else {},
-                             "complete": out["complete"], "steps_per_cycle":
-                             out["stats"]["nsteps"] / max(len(walls), 1)})
+            self.task(f"scipy_cmp/idas_rtol{rtol:g}",
+                      ["transient", "--case", "default", "--cycles", str(n), "--rtol",
+                       str(rtol), "--atol", str(rtol * 1e-2), "--trace", "none",
+                       "--no-record-time"], a.timeout)
         for method in ("BDF", "LSODA"):
             for rtol in a.scipy_rtols:
-                out = self.task(f"scipy_cmp/{method}_rtol{rtol:g}",
-                                ["scipy", "--method", method, "--cycles", str(n), "--rtol",
-                                 str(rtol), "--atol", str(rtol * 1e-2), "--cap",
-                                 str(a.scipy_cap)], a.scipy_cap + 600)
-                if out.get("ok") and out["cycles_done"]:
-                    walls = out["chunk_walls_s"]
-                    theirs.append({"label": f"SciPy {method} rtol {rtol:g}",
-                                   "wall_per_cycle_s": sum(walls) / len(walls),
-                                   "accuracy": harness.accuracy(out["chunk_rows"],
-                                                                ref["chunk_rows"], upto=n)
-                                   if ref else {},
-                                   "complete": out["complete"], "cycles": out["cycles_done"],
-                                   "reason": out["reason"], "nfev_per_cycle":
-                                   out["nfev"] / len(walls)})
-                elif out.get("ok"):
-                    theirs.append({"label": f"SciPy {method} rtol {rtol:g}",
-                                   "wall_per_cycle_s": math.inf, "accuracy": {},
-                                   "complete": False, "cycles": 0, "reason": out["reason"],
-                                   "wall_before_cap_s": out["wall_s"]})
-        self.results["derived"]["scipy"] = {
-            "cycles": n, "ours": ours, "theirs": theirs,
-            "equal_accuracy": harness.equal_accuracy(ours, theirs, TARGETS),
-            "note": "wall per cycle of the integration alone (set-up excluded), same "
-                    "compiled residual and Jacobian, same reference, same run"}
+                self.task(f"scipy_cmp/{method}_rtol{rtol:g}",
+                          ["scipy", "--method", method, "--cycles", str(n), "--rtol",
+                           str(rtol), "--atol", str(rtol * 1e-2), "--cap", str(a.scipy_cap)],
+                          a.scipy_cap + 600)
+        self.results["derived"]["scipy"] = derive_scipy(self.results["tasks"], ref, n)
         self.save()
 
     def derive_case(self, case, ref):
@@ -350,6 +329,49 @@ class Bench:
         self.save()
 
 
+def derive_scipy(tasks, ref, n):
+    """The SciPy comparison from the tasks ``scipy_cmp/*``: accuracy of every run against the
+    reference's first ``n`` chunks, wall per cycle, and the speed-ups at equal accuracy.
+
+    IDAS runs carry two walls per cycle: the whole chunk (``Simulator.run``: the IDAS call,
+    the output function at 721 points and the copying) and the IDAS call alone; SciPy's is
+    ``solve_ivp`` alone (its outputs are evaluated after the clock stops), so the IDAS-call
+    figure is the like-for-like one and the whole-chunk one a conservative bound.
+    """
+    ours, theirs = [], []
+    for name, out in tasks.items():
+        if not name.startswith("scipy_cmp/") or not out.get("ok"):
+            continue
+        acc = (harness.accuracy(out["chunk_rows"], ref["chunk_rows"], upto=n) if ref else {})
+        if name.startswith("scipy_cmp/idas_"):
+            walls, iw = out["chunk_walls_s"][:n], out["chunk_idas_walls_s"][:n]
+            ours.append({"label": f"IDAS compiled rtol {out['rtol']:g}",
+                         "wall_per_cycle_s": sum(walls) / len(walls),
+                         "idas_wall_per_cycle_s": sum(iw) / len(iw), "accuracy": acc,
+                         "complete": out["complete"],
+                         "steps_per_cycle": sum(out["chunk_steps"][:n]) / len(walls)})
+        else:
+            walls = out["chunk_walls_s"]
+            row = {"label": f"SciPy {out['method']} rtol {out['rtol']:g}",
+                   "wall_per_cycle_s": sum(walls) / len(walls) if walls else math.inf,
+                   "accuracy": acc if walls else {}, "complete": out["complete"],
+                   "cycles": out["cycles_done"], "reason": out["reason"],
+                   "nfev_per_cycle": out["nfev"] / len(walls) if walls else None,
+                   "newton_per_rhs": out["counters"]["newton_iterations"]
+                   / max(out["counters"]["rhs"], 1)}
+            if not walls:
+                row["wall_before_cap_s"] = out["wall_s"]
+            theirs.append(row)
+    ours_idas = [dict(r, wall_per_cycle_s=r["idas_wall_per_cycle_s"]) for r in ours]
+    return {"cycles": n, "ours": ours, "theirs": theirs,
+            "equal_accuracy": harness.equal_accuracy(ours_idas, theirs, TARGETS),
+            "equal_accuracy_whole_chunk": harness.equal_accuracy(ours, theirs, TARGETS),
+            "note": "integration wall per cycle (set-up excluded), same compiled residual "
+                    "and Jacobian, same reference, measured in the same run on a shared "
+                    "machine; equal_accuracy: IDAS call alone vs solve_ivp alone; "
+                    "equal_accuracy_whole_chunk: with IDAS's output function counted"}
+
+
 def harness_json(o):
     if isinstance(o, float) and not math.isfinite(o):
         return None
@@ -420,8 +442,8 @@ def render(R):
              f"{f(acc.get('boost_pct'))}"),
             (case, "worst mass / energy balance residual", f"{f(bal.get('mass'))} / "
                                                            f"{f(bal.get('energy'))}"),
-            (case, f"uncompiled (VM) wall per cycle [s], speed-up of compiled "
-                   f"({f(un.get('cycles'))} cycles)",
+            (case, f"uncompiled (VM) wall per chunk [s], speed-up of compiled "
+                   f"({f(un.get('cycles'))} chunks)",
              f"{f(un.get('wall_per_cycle_s'), '.2f')} vs {f(un.get('compiled_wall_per_cycle_s'), '.2f')}: "
              f"x{f(un.get('speedup'), '.2f')}"),
             (case, "  the same, IDAS call alone (no output function) [s]",
@@ -442,19 +464,26 @@ def render(R):
         r2 = []
         for r in sc["ours"] + sc["theirs"]:
             a = r.get("accuracy", {})
-            r2.append((r["label"], f(r["wall_per_cycle_s"], ".2f"), f(a.get("speed_rpm")),
+            wall = f(r["wall_per_cycle_s"], ".2f")
+            if "idas_wall_per_cycle_s" in r:
+                wall = f"{f(r['idas_wall_per_cycle_s'], '.2f')} ({wall})"
+            r2.append((r["label"], wall, f(a.get("speed_rpm")),
                        f(a.get("p_max_bar")), f(a.get("boost_pct")),
                        "yes" if r.get("complete") else f"no: {r.get('reason', '')[:60]}"))
-        lines.append(harness.table(r2, ["solver", "wall/cycle [s]", "|d speed| rpm",
+        lines.append(harness.table(r2, ["solver", "wall/cycle [s] (IDAS: call (chunk))",
+                                        "|d speed| rpm",
                                         "|d p_max| bar", "|d boost| %", "complete"]))
         r3 = []
-        for e in sc["equal_accuracy"]:
+        whole = sc.get("equal_accuracy_whole_chunk", [{}] * len(sc["equal_accuracy"]))
+        for e, w in zip(sc["equal_accuracy"], whole):
             tgt = ", ".join(f"{k} <= {v:g}" for k, v in e["target"].items())
             r3.append((tgt, e["ours"]["label"] if e["ours"] else "none",
                        e["theirs"]["label"] if e["theirs"] else "none",
-                       f"x{f(e['speedup'], '.1f')}" if e["speedup"] else "-"))
-        lines.append(harness.table(r3, ["accuracy target", "cheapest IDAS", "cheapest SciPy",
-                                        "our speed-up"]))
+                       f"x{f(e['speedup'], '.1f')}" if e["speedup"] else "-",
+                       f"x{f(w.get('speedup'), '.1f')}" if w.get("speedup") else "-"))
+        lines.append(harness.table(r3, ["accuracy target (worst per cycle)", "cheapest IDAS",
+                                        "cheapest SciPy", "speed-up (IDAS call)",
+                                        "(whole chunk)"]))
     lg = D.get("long")
     if lg:
         lines.append("")
@@ -509,9 +538,18 @@ def main(argv=None):
                          "auto_cold, auto_warm (compiled='auto' emulated)")
     ap.add_argument("--timeout", type=float, default=3600.0, help="per task [s]")
     ap.add_argument("--render", metavar="JSON", help="only print the table of a results file")
+    ap.add_argument("--rederive", action="store_true",
+                    help="with --render: recompute the SciPy comparison from its tasks")
     a = ap.parse_args(argv)
     if a.render:
-        print(render(json.loads(Path(a.render).read_text())))
+        R = json.loads(Path(a.render).read_text())
+        if a.rederive:
+            ref_path = CACHE / f"ref_default_{R['meta']['cycles']}_{R['meta']['source_hash']}.json"
+            ref = json.loads(ref_path.read_text()) if ref_path.exists() else None
+            n = R.get("derived", {}).get("scipy", {}).get("cycles", a.scipy_cycles)
+            R["derived"]["scipy"] = derive_scipy(R["tasks"], ref, n)
+            Path(a.render).write_text(json.dumps(R, indent=1, default=harness_json))
+        print(render(R))
         return 0
     if a.quick:
         a.cycles = min(a.cycles, 2)

@@ -378,7 +378,14 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
             reason, complete = (f"over-speed: {w_now / RPM:.0f} rpm above {overspeed_rpm} rpm",
                                 False)
             break
-    trace = {n: np.concatenate(chunks[n]) for n in chunks if chunks[n]}
+    # joined name by name, each name's chunks freed as it goes: the peak memory is the trace
+    # plus one quantity's chunks, not the trace twice (500 cycles: 2.1 GB before)
+    trace = {}
+    for n in list(chunks):
+        parts = chunks.pop(n)
+        if parts:
+            trace[n] = np.concatenate(parts)
+        del parts
     units = {n: dae.unit(n) for n in outs}
     stats = dict(integ.totals)
     for key, val in retry_totals.items():

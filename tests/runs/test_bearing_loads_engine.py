@@ -51,9 +51,10 @@ def runs():
         # both from the same steady state, so that the rod model is the only difference
         started = time.perf_counter()
         sim = Simulation(P, ModelOptions(connecting_rod=rod))
+        # the full trace: the independent re-evaluation below reads every bearing component
         out[rod] = transient_with_table(sim, speed_rpm=SPEED_RPM, load_initial=0.10,
                                         load_profile=lambda t: 0.75, cycles=CYCLES,
-                                        steady=steady, log=lambda s: None)
+                                        steady=steady, log=lambda s: None, trace="full")
         wall[f"{rod}_s"] = time.perf_counter() - started
     out["wall"] = wall
     print("\nwall times:", json.dumps({k: round(v, 1) for k, v in wall.items()}))

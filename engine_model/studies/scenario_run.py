@@ -19,6 +19,7 @@ import casadi
 import numpy
 
 from engine_model.analysis import cycles as cycle_analysis
+from engine_model.analysis.runs import transient_with_table
 from engine_model.core.compiled import CompileError, compile_disabled, compiler_command
 from engine_model.core.simulate import IntegrationError
 from engine_model.crank.crankshaft import natural_frequencies
@@ -78,17 +79,17 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
             step = "the transient"
             _finish_precompile(background, log)
             background = None
-            res = sim.transient(speed_rpm=run.initial_speed_rpm,
-                                load_initial=run.initial_load_fraction,
-                                load_profile=scenario.load_fraction, cycles=run.cycles,
-                                steady=steady, log=None if progress else log,
-                                stall_rpm=STALL_RPM, overspeed_rpm=OVERSPEED_RPM, trace=trace)
+            # the per-cycle table as analysis.runs joins it to every transient
+            res = transient_with_table(sim, speed_rpm=run.initial_speed_rpm,
+                                       load_initial=run.initial_load_fraction,
+                                       load_profile=scenario.load_fraction, cycles=run.cycles,
+                                       steady=steady, log=None if progress else log,
+                                       stall_rpm=STALL_RPM, overspeed_rpm=OVERSPEED_RPM,
+                                       trace=trace)
         except IntegrationError as err:
             raise StepFailed(f"{step} of {scenario.origin} could not be integrated "
                              f"(IDAS: {idas_message(err)})") from err
         step = "writing the results"
-        res.cycles = (cycle_analysis.cycle_table(res, sim.parameters)[:run.cycles]
-                      if res.trace else [])
         summary = _summary(scenario, sim, res)
         for w in summary["warnings"]:
             if log:

@@ -85,12 +85,27 @@ NAME = "res"
 #: Version of what a library holds (res, jac_res, the stubs); part of the cache key.
 SCHEME = "res+jac_res+jac-stubs/3"
 
+#: Second derivatives of ``res`` (the derivatives of ``jac_res``).  Nothing in the package asks
+#: for them except CasADi itself, when it builds the Newton matrix of an integrator's
+#: sensitivity system (IDAS forward or adjoint sensitivities): there they fill the blocks that
+#: couple the sensitivities to the states.  The sensitivity equations themselves are formed from
+#: ``jac_res`` (compiled, exact), so those blocks only change how fast that Newton iteration
+#: converges, not what it converges to.  Exact, they are SX derivatives of ``jac_res`` evaluated
+#: in CasADi's virtual machine at every Newton-matrix set-up, which made compiled sensitivities
+#: slower than uncompiled ones: one cycle of the single-cylinder test bed with 2 parameter
+#: directions took 12.6 s compiled with exact second derivatives, 5.0 s uncompiled and 1.3 s
+#: compiled with zero blocks, all three equal to 7 digits (2026-12-18, shared 2-core machine).
+#: False (the default) gives zero blocks; set True where a true second derivative of the
+#: model is wanted (a Hessian: nothing in the package computes one).
+EXACT_SECOND_DERIVATIVES = False
+
 #: Functions that must stay alive while externals use them from their caches (CasADi's
 #: function cache holds weak references).
 _KEEP: list = []
 _NOTICES: set = set()
 _FRESH = [0]
-#: Libraries already loaded and checked in this process: cache path -> (file identity, Function).
+#: Libraries already loaded and checked in this process: (cache path, exact second derivatives)
+#: -> (file identity, Function).
 _MEMO: dict = {}
 
 
@@ -160,6 +175,12 @@ def residual_function(dae, xn, zn, *, cse=True) -> ca.Function:
     empty = ca.SX(0, 1)
     return ca.Function(NAME, [t, xs, zs, p, u], [ode, alg, empty, empty],
                        ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+
+
+def _zero_stub(g: ca.Function) -> ca.Function:
+    args = [ca.SX.sym(g.name_in(i), g.sparsity_in(i)) for i in range(g.n_in())]
+    outs = [ca.SX.zeros(g.sparsity_out(i)) for i in range(g.n_out())]
+    return ca.Function(g.name(), args, outs, g.name_in(), g.name_out())
 
 
 def _nan_stub(g: ca.Function) -> ca.Function:
@@ -287,7 +308,10 @@ def _load(f: ca.Function, so_path: Path, jacobian=True) -> ca.Function:
     try:
         if jacobian:
             jac = f.jacobian()
-            fwd, adj = jac.forward(1), jac.reverse(1)
+            if EXACT_SECOND_DERIVATIVES:
+                fwd, adj = jac.forward(1), jac.reverse(1)
+            else:
+                fwd, adj = _zero_stub(jac.forward(1)), _zero_stub(jac.reverse(1))
             ext = ca.external(f.name(), link,
                               {"jacobian_options": {"cache": {fwd.name(): fwd, adj.name(): adj}}})
             _KEEP.extend([fwd, adj])
@@ -352,7 +376,8 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
     except OSError as err:
         raise CompileError(f"no usable cache directory: {err}") from err
     stats["library"] = str(so_path)
-    memo = _MEMO.get(str(so_path))
+    memo_key = (str(so_path), bool(EXACT_SECOND_DERIVATIVES))
+    memo = _MEMO.get(memo_key)
     if memo is not None and memo[0] == _identity(so_path):
         return memo[1]
     for _attempt in range(2):
@@ -387,7 +412,7 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
             _discard(so_path, f"fails its self-check ({err})")
             continue
         stats["load_s"] = _time.perf_counter() - t0
-        _MEMO[str(so_path)] = (_identity(so_path), ext)
+        _MEMO[memo_key] = (_identity(so_path), ext)
         return ext
     raise CompileError(f"the rebuilt library {so_path.name} is still unusable")
 

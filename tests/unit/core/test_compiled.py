@@ -241,3 +241,33 @@ def test_six_cylinder_engine_two_cycles_compiled_and_uncompiled_agree():
     b = Simulator(dae, grid, compiled=False, **kw)
     ra, rb = a.run(), b.run()
     _assert_close(np.array([ra[n] for n in ra.names]), np.array([rb[n] for n in rb.names]))
+
+
+def test_sensitivities_with_zero_second_derivative_blocks_equal_the_exact_ones(cache,
+                                                                               monkeypatch):
+    """The compiled path gives CasADi zero blocks for the derivatives of ``jac_res`` (only the
+    Newton matrix of the sensitivity system uses them): forward and adjoint sensitivities of a
+    nonlinear model (a closed cylinder burning its fuel, free preparation constant K) must agree
+    with those from exact second derivatives and from the uncompiled expressions."""
+    dae = flatten(single_cylinder(**CLOSED), free=["cyl.combustion_K"])
+    grid = [0.0, 0.4 * cycle_period(1180.0)]
+    k = dae.x_names.index("cyl.U")
+
+    def derivatives(compiled_flag):
+        F, xn, zn = build_integrator(dae, grid, rtol=1e-9, atol=1e-11, compiled=compiled_flag,
+                                     options={"fsens_err_con": True})
+        K = ca.MX.sym("K")
+        x0 = ca.MX.sym("x0", len(xn))
+        xf = F(x0=x0, z0=dae.z0() / zn, p=K)["xf"][:, -1]
+        f = ca.Function("f", [x0, K], [ca.jacobian(xf[k], K), ca.gradient(xf[k], x0)])
+        fwd, adj = f(dae.x0() / xn, dae.p0()[0])
+        return float(fwd), np.array(adj).ravel()
+
+    zero = derivatives(True)
+    monkeypatch.setattr(compiled, "EXACT_SECOND_DERIVATIVES", True)
+    exact = derivatives(True)
+    vm = derivatives(False)
+    assert abs(zero[0]) > 0 and np.max(np.abs(zero[1])) > 0
+    for other in (exact, vm):
+        assert abs(zero[0] - other[0]) <= 1e-6 * abs(other[0])
+        assert np.max(np.abs(zero[1] - other[1])) <= 1e-6 * np.max(np.abs(other[1]))

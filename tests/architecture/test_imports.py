@@ -1,5 +1,5 @@
 """The package's imports go one way: core <- parameters <- components <- engine <- config <-
-simulation <- analysis <- output <- studies and the CLI.
+simulation <- analysis <- calibration <- output <- studies and the CLI.
 
 Read from the source with ``ast`` (imports inside functions included), so the
 check sees every import a run can execute, not only those at module level.
@@ -23,6 +23,7 @@ LAYERS = [
     {"config"},
     {"simulation"},
     {"analysis"},
+    {"calibration"},
     {"output"},
     {"studies", "cli", "__main__"},
 ]

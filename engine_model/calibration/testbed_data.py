@@ -97,6 +97,8 @@ FUEL = ("fuel_per_cycle", "fuel_flow")
 POINT, TRACE, NOTE = "point", "pressure_trace", "note"
 SD_SUFFIX = "_sd"
 
+#: a column in the wrong unit fails on every row; the first few lines say enough
+MAX_PROBLEMS = 40
 _HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$")
 
 
@@ -450,6 +452,8 @@ def load_testbed_csv(path, ranges: Mapping | None = None) -> TestBedData:
             points.append(point)
     if len(lines) == 1:
         problems.append(f"{name}: no operating points below the header")
+    if len(problems) > MAX_PROBLEMS:
+        problems[MAX_PROBLEMS:] = [f"... and {len(problems) - MAX_PROBLEMS} more problems"]
     if problems:
         raise ConfigError(problems)
     return TestBedData(path=path, points=points, comments=comments)

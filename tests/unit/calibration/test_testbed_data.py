@@ -288,3 +288,11 @@ def test_required_columns_and_empty_files(tmp_path):
     assert problems == [f"{tmp_path / 'bed.csv'}: no operating points below the header"]
     with pytest.raises(ConfigError, match="cannot read the test-bed file"):
         tb.load_testbed_csv(tmp_path / "absent.csv")
+
+
+def test_a_column_in_the_wrong_unit_gives_a_short_message(tmp_path):
+    rows = [f"p{i},1200,140,1100,{180 + i},45,8" for i in range(60)]  # kPa under [bar]
+    problems = _problems(_write(tmp_path, rows=rows))
+    assert len(problems) == tb.MAX_PROBLEMS + 1
+    assert problems[-1] == f"... and {60 - tb.MAX_PROBLEMS} more problems"
+    assert problems[0].startswith(f"{tmp_path / 'bed.csv'}:2: column 'boost_pressure [bar]'")

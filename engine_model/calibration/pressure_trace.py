@@ -244,7 +244,8 @@ def average_cycles(trace: PressureTrace) -> PressureTrace:
     Cycle k covers ``[a0 + 720k, a0 + 720(k+1))`` deg from the first angle ``a0``; only
     complete cycles count.  Each is interpolated onto the first cycle's angles and the
     pressures are averaged; the result's angles are the first cycle's, brought into
-    [-360, +360) deg and sorted, and ``cycles`` says how many were averaged.  A trace of one
+    [-360, +360) deg and sorted, closed by the first sample repeated 720 deg later, and
+    ``cycles`` says how many were averaged.  A trace of one
     cycle or less is returned unchanged.
     """
     a0, a1 = trace.span
@@ -257,7 +258,12 @@ def average_cycles(trace: PressureTrace) -> PressureTrace:
                    axis=0)
     wrapped = (base + 0.5 * CYCLE) % CYCLE - 0.5 * CYCLE
     order = np.argsort(wrapped, kind="stable")
-    return PressureTrace(wrapped[order], mean[order], path=trace.path, cycles=n * trace.cycles)
+    angle, pressure = wrapped[order], mean[order]
+    # the mean cycle is periodic: its first sample repeated one cycle later closes it, so that
+    # it covers a whole cycle (-360 .. +360 deg when sampled there) and imep_net applies
+    angle = np.append(angle, angle[0] + CYCLE)
+    pressure = np.append(pressure, pressure[0])
+    return PressureTrace(angle, pressure, path=trace.path, cycles=n * trace.cycles)
 
 
 def resample(trace: PressureTrace, step: float, start: float | None = None,

@@ -143,15 +143,27 @@ def test_a_positive_tdc_shift_moves_the_trace_later():
     np.testing.assert_array_equal(shifted.pressure, tr.pressure)
 
 
+def _hump(deg):
+    """A combustion-like hump 10 deg after firing TDC, repeated every 720 deg."""
+    return np.exp(-((((np.asarray(deg) + 360.0) % 720.0) - 360.0 - 10.0) / 25.0) ** 2)
+
+
 def test_averaging_two_cycles_gives_their_mean_on_the_first_cycles_angles():
     deg = np.arange(-360.0, 1080.0, 1.0)  # two cycles, -360 .. 1079 deg
-    shape = np.cos(deg * DEG / 2.0) ** 2  # 720-deg periodic
+    shape = _hump(deg)
     gain = np.where(deg < 360.0, 100.0, 120.0)  # the second cycle's peak 20 % higher
     tr = _trace(deg, 2.0 + gain * shape)
     mean = pt.average_cycles(tr)
     assert mean.cycles == 2
-    assert mean.span == pytest.approx((-360 * DEG, 359 * DEG))
-    np.testing.assert_allclose(mean.pressure, (2.0 + 110.0 * shape[:720]) * 1e5, rtol=1e-12)
+    assert mean.span == pytest.approx((-360 * DEG, 360 * DEG))  # closed: a whole cycle
+    expected = 2.0 + 110.0 * np.append(shape[:720], shape[0])
+    np.testing.assert_allclose(mean.pressure, expected * 1e5, rtol=1e-12)
+    # so the mean cycle has a net imep: that of the mean pressure, the cycles' mean imep
+    one_cycle = np.arange(-360.0, 361.0)
+    imeps = [pt.imep_net(_trace(one_cycle, 2.0 + g * _hump(one_cycle)), VOLUME)
+             for g in (100.0, 120.0)]
+    assert imeps[1] > imeps[0] + 1e4  # the two cycles differ: the check has something to test
+    assert pt.imep_net(mean, VOLUME) == pytest.approx(np.mean(imeps), rel=1e-9)
     one = _trace(np.arange(-360.0, 360.5, 1.0), np.ones(721))
     assert pt.average_cycles(one) is one  # one cycle: nothing to average
 
@@ -160,7 +172,7 @@ def test_averaging_wraps_cycles_that_start_elsewhere():
     deg = np.arange(-100.0, 1340.0, 2.0)  # two cycles from -100 deg
     tr = _trace(deg, 2.0 + np.sin(deg * DEG / 2.0) ** 2)
     mean = pt.average_cycles(tr)
-    assert mean.cycles == 2 and mean.span == pytest.approx((-360 * DEG, 358 * DEG))
+    assert mean.cycles == 2 and mean.span == pytest.approx((-360 * DEG, 360 * DEG))
     assert np.all(np.diff(mean.angle) > 0)
     np.testing.assert_allclose(mean.pressure, (2.0 + np.sin(mean.angle / 2.0) ** 2) * 1e5,
                                rtol=1e-12)

@@ -239,8 +239,12 @@ def _difference_unit(unit: str) -> str:
     raise units.UnitError(f"no difference unit for {unit!r}")  # pragma: no cover - table guard
 
 
-def _allowed(si: str) -> str:
-    return ", ".join(units.units_for(si))
+#: units of differences only: not for a value (20 delta_degC is 20 K, not 293.15 K)
+DIFFERENCE_ONLY = ("delta_degC",)
+
+
+def _allowed(si: str, sd: bool = False) -> str:
+    return ", ".join(u for u in units.units_for(si) if sd or u not in DIFFERENCE_ONLY)
 
 
 def _range_text(q: Quantity, unit: str) -> str:
@@ -302,10 +306,11 @@ def _parse_header(cells, where, problems, ranges) -> list:
             continue
         try:
             units.check_dimension(unit, q.si, name)
-            if is_sd:
-                _difference_unit(unit)
+            if not is_sd and units.normalise(unit) in DIFFERENCE_ONLY:
+                raise units.UnitError(f"'{unit}' measures temperature differences, and "
+                                      f"{name} is a temperature")
         except units.UnitError as e:
-            problems.append(f"{where}: column '{text}': {e}; accepted: {_allowed(q.si)}")
+            problems.append(f"{where}: column '{text}': {e}; accepted: {_allowed(q.si, is_sd)}")
             continue
         columns.append(_Column(i, text, "sd" if is_sd else "value", q, unit))
     if POINT not in seen:

@@ -3,6 +3,7 @@ missing report, the fuel-flow conversion, the writer's exact round trip and the 
 of which must name the file, the line and the column."""
 import math
 import random
+import shutil
 from pathlib import Path
 
 import pytest
@@ -35,7 +36,16 @@ def _problems(path):
 # ------------------------------------------------------------------------------ reading
 
 
-def test_the_example_file_reads_into_si_values_computed_by_hand():
+def _example_copy(folder, text):
+    """The example's text as a file in ``folder``, with a copy of its trace beside it."""
+    (folder / "traces").mkdir(parents=True)
+    shutil.copy(EXAMPLE.parent / "traces" / "example_point1.csv", folder / "traces")
+    path = folder / "bed.csv"
+    path.write_text(text)
+    return path
+
+
+def test_the_example_file_reads_into_si_values_computed_by_hand(tmp_path):
     data = tb.load_testbed_csv(EXAMPLE)
     assert data.names() == ["p1", "p2", "p3"]
     p1 = data.point("p1")
@@ -52,6 +62,12 @@ def test_the_example_file_reads_into_si_values_computed_by_hand():
     # a standard deviation is a difference: 8 degC is 8 K, not 281.15 K
     assert p1.sd["exhaust_temperature"] == pytest.approx(8.0, rel=1e-15)
     assert p1.sd["p_max"] == pytest.approx(1.5e5, rel=1e-15)
+    # in K or delta_degC it is the same 8 K
+    for unit in ("K", "delta_degC"):
+        text = EXAMPLE.read_text().replace("exhaust_temperature_sd [degC]",
+                                           f"exhaust_temperature_sd [{unit}]")
+        got = tb.load_testbed_csv(_example_copy(tmp_path / unit, text)).point("p1")
+        assert got.sd["exhaust_temperature"] == pytest.approx(8.0, rel=1e-15), unit
     assert p1.trace == (EXAMPLE.parent / "traces" / "example_point1.csv").resolve()
     assert p1.trace.is_file()
     assert data.point("p2").trace is None
@@ -218,6 +234,9 @@ CASES = {
                      ["unknown unit 'baar'", "closest known", "'bar'", "accepted: Pa, kPa"]),
     "wrong dimension": (HEADER.replace("[bar]", "[K]"), GOOD, 1, "boost_pressure [K]",
                         ["wrong unit: 'K' is a temperature", "wants Pa", "accepted: Pa, kPa"]),
+    "difference unit for a value": (HEADER.replace("[degC]", "[delta_degC]"), GOOD, 1,
+                                    "boost_temperature [delta_degC]",
+                                    ["measures temperature differences", "accepted: K, degC"]),
     "no unit": (HEADER.replace(" [bar]", ""), GOOD, 1, "boost_pressure",
                 ["no unit", "boost_pressure [bar]"]),
     "unknown column": (HEADER.replace("boost_pressure", "boost_presure"), GOOD, 1,

@@ -30,9 +30,9 @@ from __future__ import annotations
 import csv
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -250,7 +250,7 @@ def average_cycles(trace: PressureTrace) -> PressureTrace:
     """
     a0, a1 = trace.span
     step = _spacing(trace)
-    n = int(math.floor((a1 - a0 + step) / CYCLE + 1e-9))
+    n = math.floor((a1 - a0 + step) / CYCLE + 1e-9)
     if n < 2:
         return trace
     base = trace.angle[trace.angle < a0 + CYCLE - 1e-9]
@@ -281,7 +281,7 @@ def resample(trace: PressureTrace, step: float, start: float | None = None,
     if not trace.covers(start, stop):
         raise ValueError(f"the grid {math.degrees(start):.6g} .. {math.degrees(stop):.6g} deg "
                          f"is not inside the trace ({_span_deg(trace)})")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    n = math.floor((stop - start) / step + 1e-9) + 1
     grid = start + step * np.arange(n)  # no accumulated rounding, unlike np.arange(start, stop)
     grid = np.clip(grid, a0, a1)  # the 1e-9 slack must not ask np.interp to extrapolate
     return replace(trace, angle=grid, pressure=np.interp(grid, trace.angle, trace.pressure))

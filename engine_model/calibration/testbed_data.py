@@ -34,9 +34,9 @@ import io
 import math
 import os
 import re
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Mapping
 
 from engine_model.parameters import units
 from engine_model.parameters.errors import ConfigError, did_you_mean, show
@@ -409,6 +409,11 @@ def _data_lines(text):
     return lines, comments
 
 
+def _cells(line: str) -> list:
+    # one record per line: the line number of every message is then exact
+    return next(csv.reader([line]))
+
+
 def load_testbed_csv(path, ranges: Mapping | None = None) -> TestBedData:
     """Read a test-bed CSV file (format in the module notes); values in SI.
 
@@ -433,15 +438,13 @@ def load_testbed_csv(path, ranges: Mapping | None = None) -> TestBedData:
     if not lines:
         raise ConfigError(f"{name}: no header line (expected e.g. 'point,speed [rpm],...')")
     problems: list = []
-    # one record per line: the line number of every message is then exact
-    parse = lambda line: next(csv.reader([line]))  # noqa: E731
     head_no, head = lines[0]
-    columns = _parse_header(parse(head), f"{name}:{head_no}", problems, checked)
-    n_cells = len(parse(head))
+    columns = _parse_header(_cells(head), f"{name}:{head_no}", problems, checked)
+    n_cells = len(_cells(head))
     points, first_line = [], {}
     for lineno, line in lines[1:]:
         where = f"{name}:{lineno}"
-        cells = parse(line)
+        cells = _cells(line)
         if len(cells) != n_cells:
             problems.append(f"{where}: the line has {len(cells)} cells, the header {n_cells}")
             continue
@@ -539,16 +542,16 @@ def write_testbed_csv(data_or_rows, path, units_by_quantity: Mapping | None = No
         units.check_dimension(u, QUANTITIES[q].si, q)
     header = [POINT]
     cells = [[p.name] for p in points]
-    for q in QUANTITIES:
+    for q, quantity in QUANTITIES.items():
         for kind in ("value", "sd"):
             column = [(p.values if kind == "value" else p.sd).get(q) for p in points]
             if all(v is None for v in column):
                 continue
-            unit = chosen.get(q, QUANTITIES[q].display)
+            unit = chosen.get(q, quantity.display)
             conv = unit if kind == "value" else _difference_unit(unit)
             texts = [None if v is None else _exact_text(float(v), conv) for v in column]
             if any(t is None for t, v in zip(texts, column) if v is not None):
-                unit = conv = QUANTITIES[q].si  # SI decimals (repr) are exact
+                unit = quantity.si  # SI decimals (repr) are exact
                 texts = [None if v is None else _decimal(float(v)) for v in column]
             header.append(f"{q}{SD_SUFFIX if kind == 'sd' else ''} [{unit}]")
             for row, t in zip(cells, texts):

@@ -50,7 +50,7 @@ def test_the_example_trace_reads_into_rad_and_pa():
     assert tr.path == EXAMPLE
     assert tr.span == pytest.approx((-2 * math.pi, 2 * math.pi), rel=1e-15)
     assert tr.angle.size == 721
-    first = [line for line in EXAMPLE.read_text().splitlines() if line[:1] not in "#c"][0]
+    first = next(line for line in EXAMPLE.read_text().splitlines() if line[:1] not in "#c")
     deg, bar = map(float, first.split(","))
     assert (tr.angle[0], tr.pressure[0]) == pytest.approx((deg * DEG, bar * 1e5), rel=1e-15)
     p_max, at = pt.peak_pressure(tr)
@@ -271,3 +271,16 @@ def test_imep_needs_the_trace_to_cover_its_interval():
     assert abs(pt.imep_gross(tr, VOLUME)) < 1e-6
     with pytest.raises(ValueError, match="it covers -180 .. 180 deg"):
         pt.imep_net(tr, VOLUME)
+
+
+def test_the_example_points_figures_are_those_of_its_trace():
+    """calibration/data/example_testbed.csv's p1 states p_max, its angle and imep; the trace
+    pegged to the point's boost pressure at inlet BDC gives them (as docs/testbed-data.md shows)."""
+    from engine_model.calibration import testbed_data as tb
+
+    p1 = tb.load_testbed_csv(EXAMPLE.parents[1] / "example_testbed.csv").point("p1")
+    tr = pt.prepare(pt.load_pressure_trace(p1.trace), peg=(p1.values["boost_pressure"], -math.pi))
+    p_max, at = pt.peak_pressure(tr)
+    assert p_max == pytest.approx(p1.values["p_max"], abs=0.1e5)
+    assert at == pytest.approx(p1.values["p_max_angle"], abs=0.1 * DEG)
+    assert pt.imep_net(tr, VOLUME) == pytest.approx(p1.values["imep"], abs=0.05e5)

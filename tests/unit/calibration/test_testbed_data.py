@@ -127,7 +127,7 @@ def test_missing_columns_and_cells_are_reported_not_filled(tmp_path):
     assert "complete: speed" in text
     assert "fuel: missing at 2 of 3 points (p2, p3)" in text
     assert "brake_torque: missing at 1 of 3 points (p3)" in text
-    not_measured = [line for line in text.splitlines() if "not measured" in line][0]
+    not_measured = next(line for line in text.splitlines() if "not measured" in line)
     for q in ("imep", "fmep", "air_flow", "p_max", "pressure_trace"):
         assert q in not_measured
     assert "boost_pressure" not in not_measured
@@ -299,8 +299,8 @@ def test_all_problems_of_a_file_are_raised_together_one_per_line(tmp_path):
 
 def test_required_columns_and_empty_files(tmp_path):
     problems = _problems(_write(tmp_path, "speed [rpm],p_max [bar]", ["1180,120"]))
-    assert problems == [f"{tmp_path / 'bed.csv'}:1: the column 'point' (the name of each "
-                        "operating point) is required"]
+    assert problems == [(f"{tmp_path / 'bed.csv'}:1: the column 'point' (the name of each "
+                         "operating point) is required")]
     problems = _problems(_write(tmp_path, "point,p_max [bar]", ["a,120"]))
     assert "the column 'speed [rpm]' is required" in problems[0]
     problems = _problems(_write(tmp_path, HEADER, []))

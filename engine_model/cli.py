@@ -59,6 +59,9 @@ def _parser():
     r.add_argument("--out", type=Path, default=None, help="output directory")
     r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override a scenario or engine parameter by dotted path")
+    r.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="engine parameter file (e.g. a calibration's calibrated.toml); the same "
+                        "as --set engine.path=FILE")
     r.add_argument("--force", action="store_true", help="replace an existing output directory")
     r.add_argument("--quiet", action="store_true", help="no progress output")
     r.add_argument("--trace", choices=TRACE_LEVELS, default="standard",
@@ -80,6 +83,8 @@ def _parser():
     s.add_argument("--out", type=Path, default=None, help="output directory for steady.json")
     s.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override an engine parameter by dotted path (SI value)")
+    s.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="engine parameter file (default: the packaged engine)")
     s.add_argument("--quiet", action="store_true")
     f = sub.add_parser("full-load", help="the full-load curve (table, JSON and figure)")
     f.add_argument("--out", type=Path, default=Path("results/full_load"))
@@ -87,7 +92,17 @@ def _parser():
                    help="speeds [rpm], comma separated")
     f.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override an engine parameter by dotted path (SI value)")
+    f.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="engine parameter file (default: the packaged engine)")
     f.add_argument("--quiet", action="store_true")
+    c = sub.add_parser("calibrate", help="fit model constants to steady-state test-bed data")
+    c.add_argument("config", type=Path, help="calibration config (TOML), e.g. "
+                   "calibration/synthetic.toml")
+    c.add_argument("--out", type=Path, default=Path("results/calibration"),
+                   help="output directory")
+    c.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="engine parameter file to start from (default: the packaged engine)")
+    c.add_argument("--quiet", action="store_true")
     q = sub.add_parser("params", help="list the engine parameters a run can --set or a "
                                       "calibration can fit")
     q.add_argument("pattern", nargs="?", default="",
@@ -105,6 +120,8 @@ def _log(quiet):
 
 def cmd_run(args):
     scenario = load_scenario(args.scenario)
+    if args.params:
+        scenario = apply_sets(scenario, [f"engine.path={args.params}"])
     if args.set:
         scenario = apply_sets(scenario, args.set)
     for opt, val in (("--max-steps", args.max_steps), ("--steady-cycles", args.steady_cycles)):
@@ -136,8 +153,8 @@ def cmd_run(args):
     return 0 if outcome.complete else 1
 
 
-def _parameters(sets):
-    params = load_parameter_set()
+def _parameters(sets, path=None):
+    params = load_parameter_set(path)
     if sets:
         over = {}
         for item in sets:
@@ -154,7 +171,7 @@ def _parameters(sets):
 
 
 def cmd_steady(args):
-    params = _parameters(args.set)
+    params = _parameters(args.set, args.params)
     # refused before anything is built: exit status 2, naming the option and value
     try:
         check_operating_point(params, args.speed, args.load)
@@ -183,7 +200,7 @@ def cmd_full_load(args):
     except ValueError:
         raise ValueError(f"--speeds {args.speeds!r}: expected comma-separated numbers "
                          "(rpm)") from None
-    params = _parameters(args.set)
+    params = _parameters(args.set, args.params)
     for n in speeds:
         try:
             check_operating_point(params, n)
@@ -194,6 +211,17 @@ def cmd_full_load(args):
     write_full_load(rows, args.out)
     print(f"results written to {args.out}/")
     return 0
+
+
+def cmd_calibrate(args):
+    from engine_model.studies.calibration_run import run_calibration
+
+    params = load_parameter_set(args.params) if args.params else None
+    report = run_calibration(args.config, args.out, params=params, log=_log(args.quiet))
+    print(f"calibration: objective {report['objective_initial']:.6g} -> "
+          f"{report['objective_final']:.6g} in {report['model_evaluations']} model evaluations; "
+          f"results in {args.out}/ (calibrated.toml: --params for run, steady, full-load)")
+    return 0 if report["success"] else 1
 
 
 def cmd_params(args):
@@ -215,7 +243,7 @@ def main(argv=None):
             print(f"results written to {args.out}/")
             return 0
         return {"run": cmd_run, "steady": cmd_steady, "full-load": cmd_full_load,
-                "params": cmd_params}[args.command](args)
+                "params": cmd_params, "calibrate": cmd_calibrate}[args.command](args)
     except KeyboardInterrupt as err:
         msg = str(err) if str(err) else "interrupted; earlier results were left as they were"
         print(f"engine-model: {msg}", file=sys.stderr)

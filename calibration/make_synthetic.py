@@ -1,0 +1,131 @@
+"""Make the shipped synthetic test-bed data set (``calibration/data/synthetic_testbed.csv``).
+
+    python calibration/make_synthetic.py [--boundaries-only]
+
+SYNTHETIC, not measured.  Two steps:
+
+1. The operating points and their manifold states: the whole engine's steady state (default
+   constants, :meth:`engine_model.simulation.Simulation.steady`) at 12 points, 1000-1500 rpm
+   and 25-100 % load; its speed, fuel per cylinder and cycle, cycle-mean boost pressure and
+   temperature (inlet manifold) and exhaust-manifold pressure and temperature are kept
+   (``calibration/data/synthetic_boundaries.json``).
+2. The "measurements": the cylinder test bed (:mod:`engine_model.calibration.cylinder_bed`)
+   at each point's manifold states with the TRUE constants of :data:`TRUE_FACTORS` (20-40 %
+   away from the package's defaults), plus Gaussian noise of the standard deviations
+   written into the file (the defaults of :data:`engine_model.calibration.fit.DEFAULT_SD`;
+   fixed seed).  The manifold states, speed and fuel are written as measured without noise
+   (they are the boundaries the evaluation holds).  Point ``s06`` also gets a pressure
+   trace (every 0.5 deg CA, noise 0.5 bar).
+
+The true values are in the file's comment lines and in ``synthetic_truth.json``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+import numpy as np  # noqa: E402
+
+from engine_model.core.constants import RPM  # noqa: E402
+from engine_model.parameters import load_parameter_set  # noqa: E402
+
+DATA = REPO / "calibration" / "data"
+POINTS = [(1000.0, 0.25), (1000.0, 0.60), (1000.0, 1.00), (1170.0, 0.40), (1170.0, 0.80),
+          (1250.0, 0.25), (1250.0, 0.60), (1250.0, 1.00), (1330.0, 0.40), (1330.0, 0.80),
+          (1500.0, 0.30), (1500.0, 1.00)]
+#: true value = default x factor (20-40 % away from the defaults)
+TRUE_FACTORS = {"combustion.K": 1.30, "combustion.K_prime": 0.70, "combustion.act0": 0.80,
+                "heat_transfer.a": 0.75, "friction.chen_flynn.alpha": 1.40,
+                "friction.chen_flynn.beta": 0.75, "friction.chen_flynn.gamma": 1.25}
+SEED = 20261218
+TRACE_POINT = "s06"
+
+
+def boundaries(log=print):
+    from engine_model.simulation import Simulation, SolverSettings
+
+    sim = Simulation(load_parameter_set(), solver=SolverSettings(compiled="auto",
+                                                                 steady_cache=True))
+    out = []
+    for k, (speed, load) in enumerate(POINTS, 1):
+        st = sim.steady(speed, load, log=lambda m: None)
+        perf = st.performance
+        T_boost = float(np.mean(st.trace["inlet_manifold.T"]))
+        out.append({"point": f"s{k:02d}", "speed_rpm": speed, "load": load,
+                    "fuel_per_cycle_mg": perf["fuel_per_cylinder_mg"],
+                    "boost_pressure_bar": perf["boost_pressure_bar"], "boost_temperature_K": T_boost,
+                    "exhaust_pressure_bar": perf["exhaust_pressure_bar"],
+                    "exhaust_temperature_K": perf["exhaust_temperature_K"],
+                    "engine_brake_torque_Nm": perf["brake_torque_Nm"]})
+        log(f"{out[-1]['point']}: {speed:.0f} rpm, {load:.0%}: fuel {out[-1]['fuel_per_cycle_mg']:.1f} mg, "
+            f"boost {out[-1]['boost_pressure_bar']:.3f} bar, {T_boost:.1f} K")
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--boundaries-only", action="store_true")
+    a = ap.parse_args(argv)
+    DATA.mkdir(parents=True, exist_ok=True)
+    bpath = DATA / "synthetic_boundaries.json"
+    if not bpath.exists():
+        bpath.write_text(json.dumps(boundaries(), indent=1) + "\n")
+    if a.boundaries_only:
+        return 0
+    from engine_model.calibration.cylinder_bed import CylinderTestBed
+    from engine_model.calibration.fit import DEFAULT_SD
+    from engine_model.calibration.testbed_data import TestBedPoint, write_testbed_csv
+
+    params = load_parameter_set()
+    truth = {n: params.value(n) * f for n, f in TRUE_FACTORS.items()}
+    bed = CylinderTestBed(params, list(truth))
+    rng = np.random.default_rng(SEED)
+    rows = []
+    for b in json.loads(bpath.read_text()):
+        values = {"speed": b["speed_rpm"] * RPM, "fuel_per_cycle": b["fuel_per_cycle_mg"] * 1e-6,
+                  "boost_pressure": b["boost_pressure_bar"] * 1e5,
+                  "boost_temperature": b["boost_temperature_K"],
+                  "exhaust_pressure": b["exhaust_pressure_bar"] * 1e5,
+                  "exhaust_temperature": b["exhaust_temperature_K"]}
+        pt = TestBedPoint(name=b["point"], values=dict(values), sd={}, trace=None, row=0, note="")
+        ev = bed.evaluate(pt, truth)
+        sd = {}
+        for q in ("p_max", "p_max_angle", "imep", "fmep", "brake_torque", "air_flow"):
+            d = DEFAULT_SD[q]
+            s = d[1] * abs(ev.outputs[q]) if isinstance(d, tuple) else d
+            sd[q] = s
+            values[q] = ev.outputs[q] + s * rng.standard_normal()
+        trace = None
+        if b["point"] == TRACE_POINT:
+            trace = DATA / "traces" / f"synthetic_{TRACE_POINT}.csv"
+            trace.parent.mkdir(parents=True, exist_ok=True)
+            noise = DEFAULT_SD["pressure_trace"] * rng.standard_normal(len(ev.trace_angle))
+            with trace.open("w") as fh:
+                fh.write("# SYNTHETIC cylinder-pressure trace made by calibration/make_synthetic.py "
+                         "(cylinder test bed at the true constants, noise 0.5 bar)\n")
+                fh.write("crank_angle [deg],pressure [bar]\n")
+                for ang, p in zip(ev.trace_angle, ev.trace_pressure + noise):
+                    fh.write(f"{math.degrees(ang):.4f},{p / 1e5:.5f}\n")
+        rows.append(TestBedPoint(name=b["point"], values=values, sd=sd, trace=trace, row=0,
+                                 note=f"{b['load']:.0%} load"))
+        print(f"{b['point']}: p_max {ev.outputs['p_max'] / 1e5:.2f} bar at "
+              f"{math.degrees(ev.outputs['p_max_angle']):.2f} deg, imep {ev.outputs['imep'] / 1e5:.3f} "
+              f"bar, torque {ev.outputs['brake_torque']:.1f} N m", flush=True)
+    comments = ["SYNTHETIC test-bed data made by calibration/make_synthetic.py: NOT measured.",
+                "True constants (SI): " + ", ".join(f"{n} = {v:.6g}" for n, v in truth.items()),
+                f"Noise: Gaussian, standard deviations in the *_sd columns, seed {SEED}."]
+    write_testbed_csv(rows, DATA / "synthetic_testbed.csv", comments=comments)
+    (DATA / "synthetic_truth.json").write_text(json.dumps(
+        {"true": truth, "factors": TRUE_FACTORS, "seed": SEED}, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,301 @@
+"""Weighted least squares of model constants against test-bed data, fed exact Jacobians.
+
+Residuals: for every point and every measured quantity the fit uses,
+``(model - measured) / sd`` with ``sd`` the data's own standard deviation (a ``<q>_sd``
+column) or the setup's default for that quantity; a point's pressure trace adds one residual
+per sample of the fit window.  The unknowns are the logarithms of the constants (all of them
+positive; a constant of 3e9 and one of 0.004 then take steps of the same kind), bounded by
+the parameter file's bounds.  The solver is SciPy's trust-region reflective least squares
+(``least_squares(method="trf")``, a Gauss-Newton / Levenberg-Marquardt step in a trust region
+with bounds) given the Jacobian from :class:`.cylinder_bed.CylinderTestBed` (IDAS
+sensitivities and the implicit function theorem, no finite differences).  A trial step where
+a point's cycle fails returns non-finite residuals, which that solver rejects (it shrinks its
+trust region and tries again): the fit goes on.  A point that fails at the start is left out
+and reported.
+
+Standard errors: with the residuals weighted by the measurement standard deviations, the
+covariance of the log-constants is ``(J^T J)^-1`` at the solution (J the weighted Jacobian);
+``std_error = value * sqrt(diag)`` (first order), ``ci95 = value * exp(+-1.96 sqrt(diag))``.
+The singular values of J (columns scaled to unit length: the log-constants already are
+relative) and the correlation matrix say which constants the data cannot separate.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize as so
+
+from engine_model.calibration.cylinder_bed import OUTPUTS, CylinderTestBed, PointFailure
+from engine_model.calibration.pressure_trace import load_pressure_trace
+from engine_model.parameters.errors import ConfigError
+
+#: default measurement standard deviations (SI) where the data give none: typical test-bed
+#: uncertainties (an assumption, grade D): peak pressure 1 bar, its angle 0.3 deg CA, imep and
+#: fmep 0.05 bar, air flow 1 %, brake torque 0.5 %; relative ones as a fraction
+DEFAULT_SD = {"p_max": 1.0e5, "p_max_angle": math.radians(0.3), "imep": 5.0e3, "fmep": 5.0e3,
+              "air_flow": ("relative", 0.01), "brake_torque": ("relative", 0.005),
+              "pressure_trace": 0.5e5}
+#: the constants fitted when the setup names none (issue 14's default groups)
+DEFAULT_PARAMETERS = ("combustion.K", "combustion.K_prime", "combustion.act0", "heat_transfer.a",
+                      "friction.chen_flynn.alpha", "friction.chen_flynn.beta",
+                      "friction.chen_flynn.gamma")
+#: a pressure trace is compared over the closed part of the cycle around combustion [deg]
+TRACE_WINDOW_DEG = (-40.0, 80.0)
+TRACE_STEP_DEG = 1.0
+
+
+@dataclass
+class FitSetup:
+    """What is fitted and how: parameter names, start values (SI; the file's where absent),
+    the quantities used (None: every one the data have), default standard deviations."""
+
+    parameters: tuple = DEFAULT_PARAMETERS
+    start: dict = field(default_factory=dict)
+    bounds: dict = field(default_factory=dict)
+    quantities: tuple | None = None
+    sd: dict = field(default_factory=dict)
+    trace_window_deg: tuple = TRACE_WINDOW_DEG
+    trace_step_deg: float = TRACE_STEP_DEG
+    max_iterations: int = 30
+    workers: int = 1
+
+
+@dataclass
+class FitResult:
+    names: list
+    start: dict
+    value: dict
+    std_error: dict
+    ci95: dict
+    correlation: np.ndarray
+    singular_values: np.ndarray
+    iterations: int
+    model_evaluations: int
+    jacobian_evaluations: int
+    wall_time_s: float
+    objective_initial: float
+    objective_final: float
+    residuals: list  # rows: point, quantity, measured, model, sd, normalised
+    dropped: dict  # point -> reason
+    history: list
+    success: bool
+    message: str
+    traces: dict = field(default_factory=dict)  # point -> (angle, measured, model) of the fit
+
+
+# ----------------------------------------------------------------------- workers
+_BED = None
+
+
+def _init_worker(params, names, settings):
+    global _BED
+    _BED = CylinderTestBed(params, names, **settings)
+
+
+def _evaluate_remote(point, values, start):
+    try:
+        return _BED.evaluate(point, values, start=start)
+    except PointFailure as err:
+        return err
+
+
+class Evaluator:
+    """Evaluates every point at given constants, in this process or in ``workers`` processes
+    (each with its own test bed; the compiled code comes from the shared cache); remembers
+    each point's periodic state as the next evaluation's start."""
+
+    def __init__(self, params, names, *, workers=1, **settings):
+        self.bed = CylinderTestBed(params, names, **settings)
+        self.starts = {}
+        self.pool = None
+        self.evaluations = 0
+        if workers > 1:
+            import multiprocessing as mp
+
+            self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
+                                            initializer=_init_worker,
+                                            initargs=(params, list(names), settings))
+
+    def __call__(self, points, values):
+        self.evaluations += 1
+        if self.pool is None:
+            out = []
+            for pt in points:
+                try:
+                    out.append(self.bed.evaluate(pt, values, start=self.starts.get(pt.name)))
+                except PointFailure as err:
+                    out.append(err)
+        else:
+            futures = [self.pool.submit(_evaluate_remote, pt, values, self.starts.get(pt.name))
+                       for pt in points]
+            out = [f.result() for f in futures]
+        for pt, ev in zip(points, out):
+            if not isinstance(ev, Exception):
+                self.starts[pt.name] = ev.x_periodic
+        return out
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def _sd(setup, point, q, measured):
+    if q in point.sd and point.sd[q] and point.sd[q] > 0:
+        return point.sd[q]
+    d = setup.sd.get(q, DEFAULT_SD[q])
+    if isinstance(d, tuple):
+        return d[1] * abs(measured)
+    return d
+
+
+def _trace_samples(point, setup):
+    """(angles [rad], pressures [Pa]) of the point's measured trace within the fit window."""
+    trace = load_pressure_trace(point.trace, require=None)
+    lo, hi = (math.radians(a) for a in setup.trace_window_deg)
+    step = math.radians(setup.trace_step_deg)
+    angles = np.arange(lo, hi + 0.5 * step, step)
+    angles = angles[(angles >= trace.angle[0]) & (angles <= trace.angle[-1])]
+    return angles, np.interp(angles, trace.angle, trace.pressure)
+
+
+class Problem:
+    """The weighted residual vector and its Jacobian in the log-constants."""
+
+    def __init__(self, data, setup: FitSetup, evaluator: Evaluator):
+        self.data, self.setup, self.evaluator = data, setup, evaluator
+        self.names = list(setup.parameters)
+        used = setup.quantities or tuple(q for q in OUTPUTS if q in data.quantities_present())
+        unknown = [q for q in used if q not in OUTPUTS and q != "pressure_trace"]
+        if unknown:
+            raise ConfigError([f"calibration: quantity '{q}' cannot be fitted (choose from "
+                               f"{', '.join(OUTPUTS + ('pressure_trace',))})" for q in unknown])
+        self.quantities = tuple(used)
+        self.points = list(data.points)
+        self.traces = {}
+        if setup.quantities is None or "pressure_trace" in setup.quantities:
+            for pt in self.points:
+                if pt.trace is not None:
+                    self.traces[pt.name] = _trace_samples(pt, setup)
+        self._memo = None
+        self.history = []
+
+    def constants(self, x):
+        return {n: float(math.exp(xi)) for n, xi in zip(self.names, x)}
+
+    def evaluate(self, x):
+        key = tuple(np.round(np.asarray(x, dtype=float), 15))
+        if self._memo is not None and self._memo[0] == key:
+            return self._memo[1]
+        values = self.constants(x)
+        evs = self.evaluator(self.points, values)
+        rows, r, J = [], [], []
+        theta = np.array([values[n] for n in self.names])
+        for pt, ev in zip(self.points, evs):
+            measured = {q: pt.values[q] for q in self.quantities if q in pt.values}
+            n_rows = len(measured) + (len(self.traces[pt.name][0]) if pt.name in self.traces else 0)
+            if isinstance(ev, Exception):
+                r.extend([math.nan] * n_rows)
+                J.extend([np.full(len(self.names), math.nan)] * n_rows)
+                rows.extend([(pt.name, q, v, math.nan, math.nan, math.nan)
+                             for q, v in measured.items()])
+                continue
+            for q, meas in measured.items():
+                sd = _sd(self.setup, pt, q, meas)
+                model = ev.outputs[q]
+                r.append((model - meas) / sd)
+                J.append(ev.jacobian[q] * theta / sd)  # d/d ln(theta)
+                rows.append((pt.name, q, meas, model, sd, (model - meas) / sd))
+            if pt.name in self.traces:
+                angles, meas_p = self.traces[pt.name]
+                model_p, dmodel = self.evaluator.bed.pressure_at(ev, angles)
+                sd = self.setup.sd.get("pressure_trace", DEFAULT_SD["pressure_trace"])
+                r.extend((model_p - meas_p) / sd)
+                J.extend(dmodel * theta / sd)
+        out = (np.array(r, dtype=float), np.array(J, dtype=float).reshape(len(r), len(self.names)),
+               rows, evs)
+        self._memo = (key, out)
+        return out
+
+    def residual(self, x):
+        r = self.evaluate(x)[0]
+        cost = 0.5 * float(np.sum(r ** 2)) if np.all(np.isfinite(r)) else math.inf
+        self.history.append({"constants": self.constants(x), "objective": cost})
+        return r
+
+    def jacobian(self, x):
+        J = self.evaluate(x)[1]
+        return np.where(np.isfinite(J), J, 0.0)
+
+
+def fit(params, data, setup: FitSetup, *, log=print, bed_settings=None) -> FitResult:
+    """Fit ``setup.parameters`` to ``data`` (a :class:`~.testbed_data.TestBedData`)."""
+    started = _time.perf_counter()
+    names = list(setup.parameters)
+    start = {n: float(setup.start.get(n, params.value(n))) for n in names}
+    bounds_lo, bounds_hi = [], []
+    for n in names:
+        lo, hi = setup.bounds.get(n, params[n].bounds)
+        if start[n] <= 0:
+            raise ConfigError([f"calibration: start value of '{n}' = {start[n]!r} must be "
+                               "positive (the fit works in its logarithm)"])
+        bounds_lo.append(math.log(max(lo, start[n] * 1e-6)))
+        bounds_hi.append(math.log(hi) if math.isfinite(hi) else math.inf)
+    evaluator = Evaluator(params, names, workers=setup.workers, **(bed_settings or {}))
+    try:
+        problem = Problem(data, setup, evaluator)
+        x0 = np.array([math.log(start[n]) for n in names])
+        # a point that fails at the start values is left out, not the end of the fit
+        r0, _, _, evs = problem.evaluate(x0)
+        dropped = {pt.name: str(ev) for pt, ev in zip(problem.points, evs)
+                   if isinstance(ev, Exception)}
+        if dropped:
+            for name, why in dropped.items():
+                log(f"point {name} left out: {why}")
+            problem.points = [pt for pt in problem.points if pt.name not in dropped]
+            problem._memo = None
+            r0 = problem.evaluate(x0)[0]
+        if not problem.points:
+            raise PointFailure("no point could be evaluated at the start values")
+        obj0 = 0.5 * float(np.sum(r0 ** 2))
+        log(f"start: objective {obj0:.6g} over {len(r0)} residuals, {len(problem.points)} points")
+        iteration = [0]
+
+        def fun(x):
+            r = problem.residual(x)
+            iteration[0] += 1
+            cost = problem.history[-1]["objective"]
+            shown = ", ".join(f"{n.split('.')[-1]} {math.exp(v):.5g}" for n, v in zip(names, x))
+            log(f"evaluation {iteration[0]}: objective {cost:.6g} ({shown})")
+            return r
+
+        sol = so.least_squares(fun, x0, jac=problem.jacobian, bounds=(bounds_lo, bounds_hi),
+                               method="trf", x_scale=1.0, max_nfev=setup.max_iterations,
+                               xtol=1e-10, ftol=1e-10, gtol=1e-10)
+        r, J, rows, evs = problem.evaluate(sol.x)
+        value = problem.constants(sol.x)
+        # covariance of the log-constants (residuals weighted by the measurement sd)
+        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        cov = (Vt.T / np.maximum(s, 1e-300) ** 2) @ Vt
+        sd_log = np.sqrt(np.diag(cov))
+        corr = cov / np.outer(sd_log, sd_log)
+        norms = np.linalg.norm(J, axis=0)
+        s_scaled = np.linalg.svd(J / np.maximum(norms, 1e-300), compute_uv=False)
+        std_error = {n: value[n] * sd_log[k] for k, n in enumerate(names)}
+        ci95 = {n: (value[n] * math.exp(-1.96 * sd_log[k]), value[n] * math.exp(1.96 * sd_log[k]))
+                for k, n in enumerate(names)}
+        traces = {}
+        for pt, ev in zip(problem.points, evs):
+            if pt.name in problem.traces and not isinstance(ev, Exception):
+                angles, meas_p = problem.traces[pt.name]
+                traces[pt.name] = (ev.trace_angle, ev.trace_pressure, angles, meas_p)
+        return FitResult(names, start, value, std_error, ci95, corr, s_scaled, int(sol.njev or 0),
+                         evaluator.evaluations, int(sol.njev or 0),
+                         _time.perf_counter() - started, obj0, 0.5 * float(np.sum(r ** 2)),
+                         rows, dropped, problem.history, bool(sol.success), str(sol.message),
+                         traces)
+    finally:
+        evaluator.close()

@@ -1,0 +1,160 @@
+"""The least-squares fit (engine_model.calibration.fit) on a stand-in test bed with analytic
+outputs: recovery of true values, standard errors against the spread over noise draws, points
+that fail, and the config's errors.  The real cylinder test bed's gradients are checked
+against finite differences in test_cylinder_bed.py."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from engine_model.calibration import fit as fitmod
+from engine_model.calibration.cylinder_bed import PointEvaluation, PointFailure
+from engine_model.calibration.testbed_data import TestBedData, TestBedPoint
+from engine_model.parameters import load_parameter_set
+from engine_model.parameters.errors import ConfigError
+
+NAMES = ("combustion.K", "combustion.act0", "friction.chen_flynn.alpha")
+
+
+class AnalyticBed:
+    """Outputs that depend smoothly and nonlinearly on the constants and the point, with
+    exact derivatives: p_max = p0 K^0.3 (act/1e4)^-0.5, imep = i0 K^0.1, fmep = alpha + 1e-3 p_max."""
+
+    fail = set()
+
+    def __init__(self, params, names, **_):
+        self.params, self.names = params, list(names)
+
+    def evaluate(self, point, values, start=None, **_):
+        if point.name in self.fail:
+            raise PointFailure(f"point '{point.name}': stand-in failure")
+        v = {n: values.get(n, self.params.value(n)) for n in self.names}
+        K, act, alpha = v["combustion.K"], v["combustion.act0"], v["friction.chen_flynn.alpha"]
+        load = point.values["fuel_per_cycle"] / 1e-4
+        p0, i0 = 8e6 * load, 1e6 * load
+        pmax = p0 * K ** 0.3 * (act / 1e4) ** -0.5
+        d_pmax = np.array([0.3 * pmax / K, -0.5 * pmax / act, 0.0])
+        imep = i0 * K ** 0.1 * (act / 1e4) ** 0.2
+        d_imep = np.array([0.1 * imep / K, 0.2 * imep / act, 0.0])
+        fmep = alpha + 1e-3 * pmax
+        d_fmep = 1e-3 * d_pmax + np.array([0.0, 0.0, 1.0])
+        outs = {"p_max": pmax, "imep": imep, "fmep": fmep}
+        jac = {"p_max": d_pmax, "imep": d_imep, "fmep": d_fmep}
+        return PointEvaluation(outs, jac, np.zeros(2), np.zeros(2), np.zeros((2, 3)),
+                               np.zeros(1), 1, 0.0, 0.0)
+
+
+@pytest.fixture
+def analytic(monkeypatch):
+    AnalyticBed.fail = set()
+    monkeypatch.setattr(fitmod, "CylinderTestBed", AnalyticBed)
+    return AnalyticBed
+
+
+def _data(params, truth, rng=None, n=8):
+    bed = AnalyticBed(params, NAMES)
+    pts = []
+    for k in range(n):
+        pt = TestBedPoint(name=f"q{k}", values={"speed": 120.0, "fuel_per_cycle": (0.5 + 0.15 * k) * 1e-4},
+                          sd={}, trace=None, row=k + 2, note="")
+        ev = bed.evaluate(pt, truth)
+        for q, val in ev.outputs.items():
+            sd = fitmod.DEFAULT_SD[q]
+            pt.values[q] = val + (sd * rng.standard_normal() if rng is not None else 0.0)
+        pts.append(pt)
+    return TestBedData(path=None, points=pts)
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_parameter_set()
+
+
+def _truth(params):
+    return {"combustion.K": 1.3 * params.value("combustion.K"),
+            "combustion.act0": 0.8 * params.value("combustion.act0"),
+            "friction.chen_flynn.alpha": 1.4 * params.value("friction.chen_flynn.alpha")}
+
+
+def test_noise_free_data_give_the_true_values_back_from_30_percent_off(analytic, params):
+    truth = _truth(params)
+    start = {n: v / 1.3 for n, v in truth.items()}
+    res = fitmod.fit(params, _data(params, truth), fitmod.FitSetup(parameters=NAMES, start=start),
+                     log=lambda m: None)
+    for n in NAMES:
+        assert res.value[n] == pytest.approx(truth[n], rel=1e-6)
+    assert res.objective_final < 1e-12 < res.objective_initial
+
+
+def test_standard_errors_match_the_spread_over_noise_draws(analytic, params):
+    """20 noise draws of the same set: the standard deviation of the fitted values agrees
+    with the reported standard error within a factor 1.5, and each fit lands within 3 of its
+    standard errors of the truth."""
+    truth = _truth(params)
+    start = {n: v / 1.3 for n, v in truth.items()}
+    rng = np.random.default_rng(7)
+    values, errors = [], []
+    for _ in range(20):
+        res = fitmod.fit(params, _data(params, truth, rng),
+                         fitmod.FitSetup(parameters=NAMES, start=start), log=lambda m: None)
+        values.append([res.value[n] for n in NAMES])
+        errors.append([res.std_error[n] for n in NAMES])
+        for n in NAMES:
+            assert abs(res.value[n] - truth[n]) <= 3.0 * res.std_error[n]
+    spread = np.std(values, axis=0, ddof=1)
+    reported = np.mean(errors, axis=0)
+    assert np.all(spread / reported < 1.5) and np.all(reported / spread < 1.5), (spread, reported)
+
+
+def test_a_point_failing_at_the_start_is_left_out_and_the_fit_goes_on(analytic, params):
+    truth = _truth(params)
+    data = _data(params, truth)
+    AnalyticBed.fail = {"q3"}
+    res = fitmod.fit(params, data, fitmod.FitSetup(parameters=NAMES),
+                     log=lambda m: None)
+    assert list(res.dropped) == ["q3"] and "stand-in failure" in res.dropped["q3"]
+    assert res.value["combustion.K"] == pytest.approx(truth["combustion.K"], rel=1e-6)
+
+
+def test_a_trial_step_where_a_point_fails_is_rejected_and_the_fit_goes_on(analytic, params,
+                                                                          monkeypatch):
+    """A point that fails only far from the start (K above 1.2): the solver's trial steps
+    there return non-finite residuals, are rejected, and the fit ends at the best value it can
+    reach inside the region that works."""
+    truth = _truth(params)
+    data = _data(params, truth)
+    orig = AnalyticBed.evaluate
+
+    def flaky(self, point, values, start=None, **kw):
+        if point.name == "q1" and values.get("combustion.K", 1.0) > 1.2:
+            raise PointFailure("point 'q1': fails above K = 1.2")
+        return orig(self, point, values, start, **kw)
+
+    monkeypatch.setattr(AnalyticBed, "evaluate", flaky)
+    res = fitmod.fit(params, data, fitmod.FitSetup(parameters=NAMES),
+                     log=lambda m: None)
+    assert not res.dropped
+    assert res.value["combustion.K"] <= 1.2
+    assert any(not math.isfinite(h["objective"]) for h in res.history)
+    assert res.objective_final < res.objective_initial
+
+
+def test_the_config_names_file_and_key_of_every_problem(tmp_path, params):
+    from engine_model.calibration.config import load_calibration_config
+
+    (tmp_path / "d.csv").write_text("point,speed [rpm]\np,1000\n")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[data]\nfile = "d.csv"\n[fit]\nmode = "engin"\nparameters = ["combustion.KK"]\n'
+                   'quantitys = ["p_max"]\n[start]\n"combustion.KK" = -1\n')
+    with pytest.raises(ConfigError) as e:
+        load_calibration_config(cfg, params)
+    msg = str(e.value)
+    assert "c.toml: fit.mode = 'engin'" in msg and "did you mean 'engine'" in msg
+    assert "c.toml: fit.parameters: 'combustion.KK'" in msg and "combustion.K" in msg
+    assert "c.toml: fit.quantitys: unknown key" in msg
+    assert "c.toml: start.combustion.KK" in msg
+    cfg.write_text('[data]\nfile = "d.csv"\n[fit]\nmode = "engine"\n')
+    with pytest.raises(ConfigError, match="whole-engine evaluation mode is not built yet"):
+        load_calibration_config(cfg, params)

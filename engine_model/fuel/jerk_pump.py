@@ -121,7 +121,9 @@ class BarrelPorts(Component):
         h = s.lift.value
         uncovered = (positive_part(s.h_pc - h, e)
                      + positive_part(h - s.h_pc - s.s_eff, e))
-        eq.define(s.area, s.n * s.d * smooth_min(uncovered, s.d, e))
+        # smooth_min dips below zero by e^2 / (4 d) on a covered port: floored at zero so
+        # that a covered port can never pass flow against its pressure difference
+        eq.define(s.area, s.n * s.d * positive_part(smooth_min(uncovered, s.d, e), 1e-9))
         rho = fuel.density(s.fluid.p, s.rho0, s.K0, s.K1)
         eq.define(s.mdot, orifice_flow(s.cd, s.area, rho, s.fluid.p - s.p_gallery, s.dp_smooth))
         eq.define(s.fluid.mdot, s.mdot)

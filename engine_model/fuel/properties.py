@@ -54,7 +54,7 @@ def cavitating_pressure(p_liquid, p_vapour, width):
     """The pressure of a volume whose liquid pressure would be ``p_liquid`` [Pa].
 
     smooth_max(p_liquid, p_vapour, width): above the vapour pressure the liquid's own
-    pressure (error width^2 / (4 (p - p_vapour)), under 1e-3 bar 50 bar above it for
+    pressure (error width^2 / (4 (p - p_vapour)): 5 mbar 50 bar above it for
     width = 1 bar); below, the vapour pressure, the vapour cavity absorbing the missing
     fuel (a lumped column-separation model of cavitation).
     """

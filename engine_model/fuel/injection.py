@@ -46,8 +46,10 @@ class Injection:
     rack: float
     speed: float
     start: float          # first crossing of the rate threshold
-    end: float            # last crossing
+    end: float            # end of the main injection: the rate's first fall below it
     mass: float           # fuel injected in the cycle [kg]
+    secondary_mass: float  # of which injected after the main injection's end [kg]
+    last_end: float       # the rate's last fall below the threshold (end of any secondary)
     peak_pressure: float  # highest nozzle-chamber pressure [Pa]
     residual_pressure: float  # mean pipe pressure at the end of the cycle [Pa]
     displaced: float      # plunger's geometric delivery over the balance window [kg]
@@ -66,6 +68,8 @@ class Injection:
                 "injection_start_deg": self.start / DEG, "injection_end_deg": self.end / DEG,
                 "injection_duration_deg": self.duration / DEG,
                 "fuel_injected_mg": self.mass * 1e6,
+                "secondary_mg": self.secondary_mass * 1e6,
+                "injection_last_end_deg": self.last_end / DEG,
                 "injection_pressure_max_bar": self.peak_pressure / 1e5,
                 "residual_pressure_bar": self.residual_pressure / 1e5,
                 "balance_error": self.balance_error, "wall_time_s": self.wall_time}
@@ -94,7 +98,7 @@ def _per_cycle(value, cycles, what):
 
 
 def _crossing(x, y, level, first=True):
-    """x where y first (or last) crosses ``level``, linearly interpolated."""
+    """x where y first (or last) crosses ``level``, linearly interpolated (nan if never)."""
     above = np.flatnonzero(y > level)
     if above.size == 0:
         return math.nan
@@ -158,22 +162,32 @@ def simulate_injection(params=None, rack=1.0, speed_rpm=1250.0, *, cycles=1, p_l
 def _figures(res, theta, k_top, cycle, rack, w, n_cells, params):
     rate = res["fuel.nozzle.rate"]
     peak = float(rate.max())
-    if peak > 0.0:
-        level = RATE_THRESHOLD * peak
-        start, end = _crossing(theta, rate, level), _crossing(theta, rate, level, first=False)
-    else:
-        start = end = math.nan
     inj = res["fuel.nozzle.injected"]
     mass = float(inj[-1] - inj[0])
+    start = end = last_end = math.nan
+    secondary = 0.0
+    if peak > 0.0:
+        level = RATE_THRESHOLD * peak
+        start = _crossing(theta, rate, level)
+        last_end = _crossing(theta, rate, level, first=False)
+        k0 = int(np.flatnonzero(rate > level)[0])
+        below = np.flatnonzero(rate[k0:] <= level)
+        if below.size:
+            k1 = k0 + int(below[0])
+            end = float(theta[k1 - 1] + (level - rate[k1 - 1]) * (theta[k1] - theta[k1 - 1])
+                        / (rate[k1] - rate[k1 - 1]))
+            secondary = float(inj[-1] - inj[k1])
+        else:
+            end = last_end
     # the balance over the delivery stroke, or over the whole cycle if fuel is still
     # injected at full lift
-    k = k_top if not (end > theta[k_top]) else len(theta) - 1
+    k = k_top if not (last_end > theta[k_top]) else len(theta) - 1
     D = res["fuel.pump.plunger.displaced"]
     S = res["fuel.pump.barrel.spilled"]
     E = stored_excess(res, "fuel.", n_cells, params)
     d_k, s_k, i_k, e_k = D[k] - D[0], S[k] - S[0], inj[k] - inj[0], E[k] - E[0]
     error = (d_k - i_k - s_k - e_k) / i_k if i_k > 0 else math.nan
     residual = float(np.mean([res[f"fuel.pipe.p[{i}]"][-1] for i in range(n_cells)]))
-    return Injection(cycle, float(rack), w, start, end, mass,
+    return Injection(cycle, float(rack), w, start, end, mass, secondary, last_end,
                      float(res["fuel.nozzle_chamber.p"].max()), residual, float(d_k),
                      float(s_k), float(e_k), float(error), res.wall_time)

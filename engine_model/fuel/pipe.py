@@ -48,19 +48,28 @@ class HighPressurePipe(Component):
         dq_j/dt = A (p_left - p_right) / l_j - A G(u_j),   u_j = q_j / (rho_j A)
 
     with G the friction gradient (:func:`friction_gradient`), rho_j the mean of the
-    neighbouring cells and the convective term neglected (u / a is about 2 %).  Small
+    neighbouring cells and the convective term neglected (u / a is about 2 %).  The
+    interior faces add an artificial viscosity nu (q_(j-1) - 2 q_j + q_(j+1)) / dx^2,
+    nu = c_nu a0 dx: it acts on the momentum only (the fuel balance stays exact) and
+    damps the grid-scale modes a central staggered scheme leaves undamped (the
+    quasi-steady wall friction hardly touches them, unsteady friction would).  Small
     disturbances then travel at a = sqrt(K / rho) of the fuel (:mod:`.properties`).
     ``inlet`` (pump end) and ``outlet`` (nozzle end) take their pressures from the
     volumes connected there; the pipe sets their mass flows, q_0 and -q_N.
     """
 
-    def __init__(self, name, params=None, p_start=1e5, cells=None):
+    def __init__(self, name, params=None, p_start=1e5, cells=None, viscosity_coefficient=0.05):
         super().__init__(name)
         declare_fuel(self, params, cavitation=True)
         declare_as(self, params, {"L": PREFIX + "pipe_length", "d": PREFIX + "pipe_diameter",
                                   "mu": PREFIX + "fuel.viscosity"})
         n = int(detailed(params, "pipe.cells") if cells is None else cells)
         self.n = n
+        self.parameter("c_nu", viscosity_coefficient, "1", (0.0, 1.0),
+                       "artificial viscosity of the face flows, in units of a0 dx", "D",
+                       "numerical: damps the grid-scale modes (0.5 a / dx for c = 0.05) that the "
+                       "undamped staggered scheme leaves ringing; the pipe's fundamental loses "
+                       "about 4 % per round trip to it")
         L, d = detailed(params, "pipe_length"), detailed(params, "pipe_diameter")
         rho0, K0, K1 = (self.parameters[k].value for k in ("rho0", "K0", "K1"))
         v_cell = math.pi / 4.0 * d ** 2 * L / n
@@ -88,12 +97,16 @@ class HighPressurePipe(Component):
         left = [s.inlet.p] + p
         right = p + [s.outlet.p]
         rho_face = [rho[0]] + [0.5 * (rho[j - 1] + rho[j]) for j in range(1, n)] + [rho[-1]]
+        nu = s.c_nu * fuel.wave_speed(0.0, s.rho0, s.K0, s.K1) * dx
         dq = []
         for j in range(n + 1):
             length = 0.5 * dx if j in (0, n) else dx
             u = s.q[j] / (rho_face[j] * area)
-            dq.append(area * ((left[j] - right[j]) / length
-                              - friction_gradient(u, rho_face[j], s.mu, s.d)))
+            rhs = area * ((left[j] - right[j]) / length
+                          - friction_gradient(u, rho_face[j], s.mu, s.d))
+            if 0 < j < n:
+                rhs = rhs + nu * (s.q[j - 1] - 2.0 * s.q[j] + s.q[j + 1]) / dx ** 2
+            dq.append(rhs)
         eq.der(s.q, dq)
         eq.define(s.inlet.mdot, s.q[0])
         eq.define(s.outlet.mdot, -s.q[n])

@@ -28,7 +28,7 @@ class FuelVolume(Component):
     def __init__(self, name, volume, p_start=1e5, params=None, meaning="fuel volume",
                  p_nominal=3e7):
         super().__init__(name)
-        self.fp = declare_fuel(self, params, cavitation=True)
+        declare_fuel(self, params, cavitation=True)
         self.parameter("V0", volume, "m^3", (1e-12, 1e-3), f"reference volume of the {meaning}",
                        "D", "see the fuel_pump.detailed parameters")
         rho0, K0, K1 = (self.parameters[k].value for k in ("rho0", "K0", "K1"))

@@ -79,9 +79,11 @@ def test_full_rack_fuel_is_what_the_engine_needs(full_rack, params):
     assert params.value("fuel_pump.map.rack")[-1] == 1.0
     second = full_rack.injections[1]
     assert second.mass == pytest.approx(need, rel=0.05)
-    # timing and pressure of a pump-line-nozzle system
-    assert -30 < math.degrees(second.start) < 0
-    assert 3e7 < second.peak_pressure < 1.2e8
+    # the pump's static timing (grade D) is set to the engine's dynamic timing table
+    soi = np.interp(1250 * RPM, params.value("injection.timing.speed"),
+                    params.value("injection.timing.start"))
+    assert math.degrees(second.start) == pytest.approx(math.degrees(soi), abs=1.5)
+    assert 3e7 < second.peak_pressure < 1.2e8  # 300-1200 bar: a pump-line-nozzle system
 
 
 def test_injected_mass_rises_with_the_rack(params):

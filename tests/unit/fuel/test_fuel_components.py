@@ -37,7 +37,7 @@ def test_pressure_inverts_density(props):
 
 def test_bulk_modulus_is_rho_dp_drho(props):
     """K = rho dp/drho, by central differences of the closed-form density."""
-    rho0, K0, K1 = props
+    _, K0, K1 = props
     for p in (1e5, 3e7, 1e8):
         h = 1e3
         drho = fuel.density(p + h, *props) - fuel.density(p - h, *props)
@@ -64,8 +64,8 @@ def test_cam_lift_and_speed(params):
     H = params.value("fuel_pump.detailed.cam.lift")
     beta = params.value("fuel_pump.detailed.cam.rise_duration")
     phi0 = params.value("fuel_pump.detailed.cam.rise_start")
-    f = lambda phi: float(cam.lift(phi, phi0, beta, H))  # noqa: E731
-    g = lambda phi: float(cam.lift_rate(phi, phi0, beta, H))  # noqa: E731
+    f = lambda phi: float(cam.lift(phi, phi0, beta, H))
+    g = lambda phi: float(cam.lift_rate(phi, phi0, beta, H))
     assert f(phi0 - 10 * DEG) == 0.0 and f(phi0 + beta) == pytest.approx(H)
     assert f(phi0 + beta + 4 * math.pi) == pytest.approx(H)
     for phi in np.linspace(phi0 - 5 * DEG, phi0 + 2 * beta + 5 * DEG, 23):

@@ -117,13 +117,15 @@ def _crossing(x, y, level, first=True):
 
 def simulate_injection(params=None, rack=1.0, speed_rpm=1250.0, *, cycles=1, p_line=5e6,
                        points_per_deg=4, rtol=1e-6, atol=1e-8, cells=None, x0=None,
-                       keep_traces=True):
+                       keep_traces=True, compiled=False):
     """Integrate one pump-line-nozzle system over ``cycles`` pump cycles.
 
     ``rack`` (fraction of travel) and ``speed_rpm`` (crank speed) are one value or one
     per cycle; ``p_line`` is the initial line pressure (the first cycle's residual
     pressure), or ``x0`` a state vector left by a previous run (``final_state``).
-    Returns an :class:`InjectionRun` with one :class:`Injection` per cycle.
+    ``compiled`` is passed to the :class:`~engine_model.core.simulate.Simulator`
+    (``"auto"``: compiled C, cached on disk).  Returns an :class:`InjectionRun` with one
+    :class:`Injection` per cycle.
     """
     racks = _per_cycle(rack, cycles, "rack")
     speeds = _per_cycle(speed_rpm, cycles, "speed_rpm") * RPM
@@ -144,7 +146,8 @@ def simulate_injection(params=None, rack=1.0, speed_rpm=1250.0, *, cycles=1, p_l
     for c in range(cycles):
         w = float(speeds[c])
         if w not in sims:
-            sims[w] = Simulator(dae, angle / w, outputs=names, rtol=rtol, atol=atol)
+            sims[w] = Simulator(dae, angle / w, outputs=names, rtol=rtol, atol=atol,
+                                compiled=compiled)
         if c == 0:
             run.build_time = time.perf_counter() - started
         res = sims[w].run(x0=x, u={"drive.speed": w, "rack.value": float(racks[c])},

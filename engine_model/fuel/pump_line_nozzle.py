@@ -41,7 +41,8 @@ class PumpLineNozzle(System):
     """Pump element, delivery valve, line and injector of one cylinder.
 
     Ports: ``crank`` (flange: crank angle and speed; the cam turns at half speed),
-    ``rack`` (signal).  ``offset`` is the crank angle of the cylinder's firing TDC;
+    ``rack`` (signal) and, with ``use_cylinder_input``, ``cylinder_pressure`` (signal, Pa:
+    the gas the nozzle injects into).  ``offset`` is the crank angle of the cylinder's firing TDC;
     ``p_line`` the initial pressure of valve holder, pipe and nozzle (the residual
     pressure of a previous injection), the pump chamber starting at the gallery's.
     """
@@ -64,6 +65,8 @@ class PumpLineNozzle(System):
         self.connect(self.nozzle.inlet, self.nozzle_chamber.fluid)
         self.expose("crank", self.pump.crank)
         self.expose("rack", self.pump.rack)
+        if use_cylinder_input:
+            self.expose("cylinder_pressure", self.nozzle.cylinder_pressure)
 
 
 class CamDrive(Component):

@@ -150,3 +150,29 @@ def test_effective_stroke_follows_the_rack(params):
         closed = rising & (As < 1e-3 * n * d * d)  # uncovered by less than d / 1000
         assert hs[closed].min() == pytest.approx(h_pc, abs=5e-5)
         assert hs[closed].max() == pytest.approx(h_pc + s_eff, abs=5e-5)
+
+
+def test_cylinder_pressure_as_an_input(params):
+    """With use_cylinder_input the nozzle's back pressure is a signal (the engine's
+    cylinder) instead of the parameter nozzle.cylinder_pressure."""
+    from engine_model.core.component import Model
+    from engine_model.core.signals import ExternalInput
+    from engine_model.fuel.pump_line_nozzle import CamDrive, PumpLineNozzle
+
+    m = Model()
+    m.add(CamDrive("drive"))
+    m.add(ExternalInput("rack", 1.0))
+    m.add(ExternalInput("p_cyl", 6e6, "Pa"))
+    fuel_system = m.add(PumpLineNozzle("fuel", params, use_cylinder_input=True, cells=6))
+    m.connect(m.drive.flange, fuel_system.crank)
+    m.connect(m.rack.out, fuel_system.rack)
+    m.connect(m.p_cyl.out, fuel_system.cylinder_pressure)
+    dae = flatten(m)
+    assert "p_cyl.value" in dae.u_names
+    assert "fuel.nozzle.p_cyl" not in dae.parameters
+    sac = ca.Function("sac", [ca.vertcat(*dae.x), ca.vertcat(*dae.u)],
+                      [dae.outputs["fuel.nozzle.p_sac"]])
+    u = dae.u0()
+    u[dae.u_names.index("p_cyl.value")] = 7.5e6
+    # needle on its seat: the sac holds the cylinder's pressure
+    assert float(sac(dae.x0(), u)) == pytest.approx(7.5e6, rel=1e-6)

@@ -48,7 +48,10 @@ class Injection:
     start: float          # first crossing of the rate threshold
     end: float            # end of the main injection: the rate's first fall below it
     mass: float           # fuel injected in the cycle [kg]
-    secondary_mass: float  # of which injected after the main injection's end [kg]
+    # of which injected after the main injection's end [kg]; slightly negative when the
+    # line pressure falls below the cylinder's as the needle closes and the nozzle takes
+    # back what it passes (counted as negative fuel: the model has no gas in the nozzle)
+    secondary_mass: float
     last_end: float       # the rate's last fall below the threshold (end of any secondary)
     peak_pressure: float  # highest nozzle-chamber pressure [Pa]
     residual_pressure: float  # mean pipe pressure at the end of the cycle [Pa]

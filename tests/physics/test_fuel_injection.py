@@ -40,7 +40,7 @@ def test_fuel_mass_is_conserved_per_injection(full_rack, params):
         D = res["fuel.pump.plunger.displaced"]
         S = res["fuel.pump.barrel.spilled"]
         I = res["fuel.nozzle.injected"]
-        E = stored_excess(res, "fuel.", 24, params)
+        E = stored_excess(res, "fuel.", int(params.value("fuel_pump.detailed.pipe.cells")), params)
         whole = (D[-1] - D[0]) - (I[-1] - I[0]) - (S[-1] - S[0]) - (E[-1] - E[0])
         assert abs(whole) < 5e-3 * inj.mass
 

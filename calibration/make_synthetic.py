@@ -45,6 +45,23 @@ TRUE_FACTORS = {"combustion.K": 1.30, "combustion.K_prime": 0.70, "combustion.ac
                 "heat_transfer.a": 0.75, "friction.chen_flynn.alpha": 1.40,
                 "friction.chen_flynn.beta": 0.75, "friction.chen_flynn.gamma": 1.25}
 SEED = 20261218
+#: how the file shows each quantity: unit and resolution (a test bed's logger rounds too)
+SHOWN = {"speed": ("rpm", 0.1), "fuel_per_cycle": ("mg", 0.01), "brake_torque": ("N m", 0.1),
+         "air_flow": ("kg/h", 0.1), "boost_pressure": ("bar", 0.001),
+         "boost_temperature": ("degC", 0.1), "exhaust_pressure": ("bar", 0.001),
+         "exhaust_temperature": ("degC", 0.1), "p_max": ("bar", 0.01), "p_max_angle": ("deg", 0.01),
+         "imep": ("bar", 0.001), "fmep": ("bar", 0.001)}
+
+
+def _rounded(q, v_si, sd=False):
+    """``v_si`` rounded to the resolution of its display unit (SI again)."""
+    from engine_model.parameters import units
+
+    unit, res = SHOWN[q]
+    if sd and unit == "degC":
+        unit = "K"
+    shown = units.from_si(v_si, unit)
+    return units.to_si(round(round(shown / res) * res, 6), unit)
 TRACE_POINT = "s06"
 
 
@@ -113,6 +130,8 @@ def main(argv=None):
                 fh.write("crank_angle [deg],pressure [bar]\n")
                 for ang, p in zip(ev.trace_angle, ev.trace_pressure + noise):
                     fh.write(f"{math.degrees(ang):.4f},{p / 1e5:.5f}\n")
+        values = {q: _rounded(q, v) for q, v in values.items()}
+        sd = {q: _rounded(q, v, sd=True) for q, v in sd.items()}
         rows.append(TestBedPoint(name=b["point"], values=values, sd=sd, trace=trace, row=0,
                                  note=f"{b['load']:.0%} load"))
         print(f"{b['point']}: p_max {ev.outputs['p_max'] / 1e5:.2f} bar at "
@@ -121,7 +140,12 @@ def main(argv=None):
     comments = ["SYNTHETIC test-bed data made by calibration/make_synthetic.py: NOT measured.",
                 "True constants (SI): " + ", ".join(f"{n} = {v:.6g}" for n, v in truth.items()),
                 f"Noise: Gaussian, standard deviations in the *_sd columns, seed {SEED}."]
-    write_testbed_csv(rows, DATA / "synthetic_testbed.csv", comments=comments)
+    shown = {q: u for q, (u, _) in SHOWN.items()}
+    write_testbed_csv(rows, DATA / "synthetic_testbed.csv", units_by_quantity=shown,
+                      comments=comments)
+    # the point with the trace alone: fitting the combustion constants to one trace
+    write_testbed_csv([r for r in rows if r.name == TRACE_POINT], DATA / f"synthetic_{TRACE_POINT}.csv",
+                      units_by_quantity=shown, comments=comments + [f"Point {TRACE_POINT} only (its pressure trace)."])
     (DATA / "synthetic_truth.json").write_text(json.dumps(
         {"true": truth, "factors": TRUE_FACTORS, "seed": SEED}, indent=1) + "\n")
     return 0

@@ -240,6 +240,10 @@ class CylinderTestBed:
                     raise PointFailure(f"point '{point.name}': non-finite cycle residual")
                 if err < self.newton_tol:
                     break
+                # the cycle map is known only to the integration tolerance: a residual that
+                # has stopped falling within 10 x the tolerance is that floor, not divergence
+                if len(history) > 1 and err < 10 * self.newton_tol and err > 0.5 * history[-2]:
+                    break
                 J = np.array(res[4])
                 n = len(self.periodic)
                 step = np.linalg.solve(J[:n, :n], -r)  # J holds dr/dx = M_x - I

@@ -37,8 +37,16 @@ def _ids(paths):
     return [p.name for p in paths]
 
 
-def _kernel_environment():
+#: notebooks that run compiled model code (from the suite's shared compile cache,
+#: tests/conftest.py): the calibration's sensitivity cycles cost about 20 times more in
+#: CasADi's virtual machine, which the suite otherwise uses
+COMPILED_NOTEBOOKS = {"calibration.ipynb"}
+
+
+def _kernel_environment(name=""):
     env = dict(os.environ)
+    if name in COMPILED_NOTEBOOKS:
+        env.pop("ENGINE_MODEL_COMPILE", None)
     env["MPLBACKEND"] = "Agg"
     entries = [os.path.abspath(p) for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     if str(REPO) not in entries:
@@ -68,7 +76,7 @@ def test_notebook_runs(path, tmp_path):
         resources={"metadata": {"path": str(workdir)}})
     error = None
     try:
-        client.execute(env=_kernel_environment())
+        client.execute(env=_kernel_environment(path.name))
     except CellExecutionError as err:
         error = ANSI.sub("", str(err))
     if error is not None:  # outside the except block: report the cell's error alone

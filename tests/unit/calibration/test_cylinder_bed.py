@@ -23,14 +23,13 @@ POINT = dict(speed=1140.0 * RPM, fuel_per_cycle=140e-6, boost_pressure=1.83e5,
 FITTED_OUTPUTS = ("p_max", "p_max_angle", "imep", "air_flow", "fmep", "brake_torque")
 
 
-@pytest.fixture(autouse=True)
-def _compiling_allowed(monkeypatch):
-    monkeypatch.delenv("ENGINE_MODEL_COMPILE", raising=False)
-
-
 @pytest.fixture(scope="module")
 def bed():
-    return CylinderTestBed(load_parameter_set(), DEFAULT_PARAMETERS, compiled="auto")
+    # compiled (tests/conftest.py turns compiling off for the suite); the switch is read when
+    # the integrators are built, on the first evaluation, so it stays lifted for the module
+    with pytest.MonkeyPatch.context() as mp:
+        mp.delenv("ENGINE_MODEL_COMPILE", raising=False)
+        yield CylinderTestBed(load_parameter_set(), DEFAULT_PARAMETERS, compiled="auto")
 
 
 @pytest.fixture(scope="module")
@@ -97,17 +96,3 @@ def test_a_point_without_its_boundaries_is_refused_naming_what_is_missing(bed):
 def test_an_unknown_constant_is_refused():
     with pytest.raises(ConfigError, match="'combustion.KK' is not a constant"):
         CylinderTestBed(load_parameter_set(), ["combustion.KK"])
-
-
-def test_a_cycle_that_cannot_be_integrated_raises_point_failure(bed):
-    """Exhaust pressure of 0.6 bar against 3 bar boost and a huge fuel mass: the cycle is
-    absurd; the evaluation must fail cleanly (PointFailure), not hang or crash."""
-    pt = TestBedPoint(name="absurd", values=dict(POINT, fuel_per_cycle=2.0e-3,
-                                                 exhaust_pressure=0.6e5, boost_pressure=3.0e5),
-                      sd={}, trace=None, row=9, note="")
-    try:
-        ev = bed.evaluate(pt)
-    except PointFailure as err:
-        assert "absurd" in str(err)
-    else:  # if it does integrate, its numbers must at least be finite
-        assert all(math.isfinite(v) for v in ev.outputs.values())

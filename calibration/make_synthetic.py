@@ -61,7 +61,7 @@ def _rounded(q, v_si, sd=False):
     if sd and unit == "degC":
         unit = "K"
     shown = units.from_si(v_si, unit)
-    return units.to_si(round(round(shown / res) * res, 6), unit)
+    return units.to_si(round(round(shown / res) * res, 6), unit)[0]
 TRACE_POINT = "s06"
 
 
@@ -111,6 +111,9 @@ def main(argv=None):
                   "boost_temperature": b["boost_temperature_K"],
                   "exhaust_pressure": b["exhaust_pressure_bar"] * 1e5,
                   "exhaust_temperature": b["exhaust_temperature_K"]}
+        # the boundaries at the file's resolution, so the "measurements" are those of the
+        # values the file holds
+        values = {q: _rounded(q, v) for q, v in values.items()}
         pt = TestBedPoint(name=b["point"], values=dict(values), sd={}, trace=None, row=0, note="")
         ev = bed.evaluate(pt, truth)
         sd = {}

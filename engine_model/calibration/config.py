@@ -13,6 +13,7 @@
     quantities = ["p_max", "p_max_angle", "imep", "fmep", "brake_torque", "air_flow"]  # optional
     max_evaluations = 30                   # optional
     workers = 2                            # optional: points evaluated in parallel processes
+    multistart = 1                         # optional: fits from this many starts, best kept
 
     [start]                                # optional: start values (SI); default: the parameter file's
     "combustion.K" = 0.7
@@ -39,7 +40,7 @@ from engine_model.parameters.errors import ConfigError, did_you_mean
 MODES = ("cylinder", "engine")
 MODES_BUILT = ("cylinder",)
 _TABLES = {"data": {"file", "truth"},
-           "fit": {"mode", "parameters", "quantities", "max_evaluations", "workers"},
+           "fit": {"mode", "parameters", "quantities", "max_evaluations", "workers", "multistart"},
            "start": None, "bounds": None, "sd": None}
 
 
@@ -137,7 +138,7 @@ def load_calibration_config(path, params) -> CalibrationConfig:
             problems.append(f"{_where(path, f'sd.{q}')}: unknown quantity")
         elif not isinstance(v, (int, float)) or v <= 0:
             problems.append(f"{_where(path, f'sd.{q}')} = {v!r}: a positive number (SI) is needed")
-    for key, lo in (("max_evaluations", 1), ("workers", 1)):
+    for key, lo in (("max_evaluations", 1), ("workers", 1), ("multistart", 1)):
         if key in fit and (not isinstance(fit[key], int) or isinstance(fit[key], bool)
                            or fit[key] < lo):
             problems.append(f"{_where(path, f'fit.{key}')} = {fit[key]!r}: a whole number "
@@ -148,5 +149,5 @@ def load_calibration_config(path, params) -> CalibrationConfig:
                      bounds={n: tuple(v) for n, v in bounds.items()},
                      quantities=tuple(quantities) if quantities is not None else None,
                      sd=dict(sd), max_iterations=fit.get("max_evaluations", 30),
-                     workers=fit.get("workers", 1))
+                     workers=fit.get("workers", 1), multistart=fit.get("multistart", 1))
     return CalibrationConfig(path, data_file, truth, mode, setup)

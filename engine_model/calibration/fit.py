@@ -62,6 +62,9 @@ class FitSetup:
     trace_step_deg: float = TRACE_STEP_DEG
     max_iterations: int = 30
     workers: int = 1
+    #: fits from this many starts (the first the given one, the others scattered by up to
+    #: +-50 % around it, fixed seed); the lowest objective is kept
+    multistart: int = 1
 
 
 @dataclass
@@ -85,6 +88,7 @@ class FitResult:
     success: bool
     message: str
     traces: dict = field(default_factory=dict)  # point -> (angle, measured, model) of the fit
+    multistart: list = field(default_factory=list)  # every start's result (multistart fits)
 
 
 # ----------------------------------------------------------------------- workers
@@ -232,7 +236,31 @@ class Problem:
 
 
 def fit(params, data, setup: FitSetup, *, log=print, bed_settings=None) -> FitResult:
-    """Fit ``setup.parameters`` to ``data`` (a :class:`~.testbed_data.TestBedData`)."""
+    """Fit ``setup.parameters`` to ``data`` (a :class:`~.testbed_data.TestBedData`); with
+    ``setup.multistart`` > 1 from several starts, keeping the best (its ``multistart`` entry
+    lists every start's objective)."""
+    if setup.multistart <= 1:
+        return _fit_once(params, data, setup, log=log, bed_settings=bed_settings)
+    import dataclasses
+
+    rng = np.random.default_rng(1)
+    base = {n: float(setup.start.get(n, params.value(n))) for n in setup.parameters}
+    best, tried = None, []
+    for k in range(setup.multistart):
+        start = base if k == 0 else {n: v * math.exp(rng.uniform(-0.4, 0.4))
+                                     for n, v in base.items()}
+        log(f"multistart {k + 1}/{setup.multistart}")
+        res = _fit_once(params, data, dataclasses.replace(setup, start=start, multistart=1),
+                        log=log, bed_settings=bed_settings)
+        tried.append({"start": start, "objective_final": res.objective_final,
+                      "value": res.value})
+        if best is None or res.objective_final < best.objective_final:
+            best = res
+    best.multistart = tried
+    return best
+
+
+def _fit_once(params, data, setup: FitSetup, *, log=print, bed_settings=None) -> FitResult:
     started = _time.perf_counter()
     names = list(setup.parameters)
     start = {n: float(setup.start.get(n, params.value(n))) for n in names}

@@ -60,7 +60,7 @@ def calibration_report(result, params, truth=None, missing=None, mode="cylinder"
                wall_time_s=result.wall_time_s, objective_initial=result.objective_initial,
                objective_final=result.objective_final, success=result.success,
                message=result.message, points_left_out=result.dropped,
-               data_missing=missing or {})
+               data_missing=missing or {}, multistart=result.multistart)
     return out
 
 

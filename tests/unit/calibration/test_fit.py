@@ -158,3 +158,35 @@ def test_the_config_names_file_and_key_of_every_problem(tmp_path, params):
     cfg.write_text('[data]\nfile = "d.csv"\n[fit]\nmode = "engine"\n')
     with pytest.raises(ConfigError, match="whole-engine evaluation mode is not built yet"):
         load_calibration_config(cfg, params)
+
+
+def test_multistart_keeps_the_best_of_its_fits(analytic, params):
+    truth = _truth(params)
+    res = fitmod.fit(params, _data(params, truth),
+                     fitmod.FitSetup(parameters=NAMES, multistart=3), log=lambda m: None)
+    assert len(res.multistart) == 3
+    assert res.objective_final == min(m["objective_final"] for m in res.multistart)
+    assert res.value["combustion.K"] == pytest.approx(truth["combustion.K"], rel=1e-6)
+
+
+def test_the_command_exits_with_status_2_naming_the_key_of_a_bad_config(tmp_path, capsys):
+    from engine_model.cli import main
+
+    (tmp_path / "d.csv").write_text("point,speed [rpm]\np,1000\n")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[data]\nfile = "d.csv"\n[fit]\nworkers = 0\n')
+    assert main(["calibrate", str(cfg), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "c.toml: fit.workers = 0: a whole number >= 1 is needed" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_test_bed_data_exit_with_status_2_naming_file_row_and_column(tmp_path, capsys):
+    from engine_model.cli import main
+
+    (tmp_path / "d.csv").write_text("point,speed [rpm],p_max [bar]\np1,1000,9x\n")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[data]\nfile = "d.csv"\n')
+    assert main(["calibrate", str(cfg), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "d.csv:2" in err and "p_max" in err and "9x" in err

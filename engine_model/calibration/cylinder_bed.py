@@ -51,6 +51,10 @@ BOUNDARY = (("dyno.w", "speed"), ("inj.mass", "fuel_per_cycle"),
 #: the mean-friction constants: not part of the cylinder's DAE, they enter through Eq. 30
 FRICTION = {"friction.chen_flynn.alpha": "alpha", "friction.chen_flynn.beta": "beta",
             "friction.chen_flynn.gamma": "gamma"}
+#: the cylinder's constants of the default groups: free symbols of every test bed's DAE whether
+#: fitted or not (those not fitted get their values as inputs), so that one compiled library
+#: serves every choice of fitted constants among them
+ALWAYS_FREE = ("combustion.K", "combustion.K_prime", "combustion.act0", "heat_transfer.a")
 #: outputs a point evaluation gives (the names of the test-bed quantities)
 OUTPUTS = ("p_max", "p_max_angle", "imep", "air_flow", "fmep", "brake_torque")
 #: the crank angle at t = 0 (rad from firing TDC): mid compression, valves shut, before
@@ -119,7 +123,10 @@ class CylinderTestBed:
                                                          "combustion.act0", "heat_transfer.a"})
             raise ConfigError([f"calibration: parameter '{n}' is not a constant of the test-bed "
                                f"cylinder or of Eq. 30" + (f" ({did_you_mean(n, known)})" if did_you_mean(n, known) else "") for n in unknown])
-        free = [p for p, _ in BOUNDARY] + [p for ps in self.dae_paths.values() for p in ps]
+        self.held_paths = {n: _test_bed_paths(model, n) for n in ALWAYS_FREE
+                           if n not in self.dae_paths}
+        free = ([p for p, _ in BOUNDARY] + [p for ps in self.dae_paths.values() for p in ps]
+                + [p for ps in self.held_paths.values() for p in ps])
         self.dae = dae = flatten(model, free=free)
         self.periodic = [i for i, n in enumerate(dae.x_names) if not dae.info[n].accumulator]
         self.acc = [i for i, n in enumerate(dae.x_names) if dae.info[n].accumulator]
@@ -146,7 +153,8 @@ class CylinderTestBed:
         n_per, n_th = len(self.periodic), len(self.dae_paths)
         xp = ca.MX.sym("xp", n_per)
         th = ca.MX.sym("theta", n_th)
-        pb = ca.MX.sym("boundary", len(BOUNDARY))
+        # the point's boundary values, then the values of the held (not fitted) constants
+        pb = ca.MX.sym("boundary", len(BOUNDARY) + len(self.held_paths))
         x0 = [None] * len(dae.x_names)
         for k, i in enumerate(self.periodic):
             x0[i] = xp[k]
@@ -159,6 +167,9 @@ class CylinderTestBed:
         for j, paths in enumerate(self.dae_paths.values()):
             for p in paths:
                 by_path[p] = th[j]
+        for j, paths in enumerate(self.held_paths.values()):
+            for p in paths:
+                by_path[p] = pb[len(BOUNDARY) + j]
         pvec = ca.vertcat(*[by_path[n] for n in dae.p_names])
         out = F(x0=x0, z0=dae.z0() / zn, p=pvec, u=ca.DM(0, N))
         xf = out["xf"]
@@ -215,8 +226,9 @@ class CylinderTestBed:
         name; the parameter set's where absent); raises :class:`PointFailure`."""
         started = _time.perf_counter()
         values = values or {}
-        pb = self.boundary_values(point)
         th, fr = self.theta_of(values)
+        pb = np.concatenate([self.boundary_values(point),
+                             [self.params.value(n) for n in self.held_paths]])
         speed = pb[0]
         period = 4.0 * math.pi / speed
         xs = self.start_state() if start is None else np.array(start, dtype=float)

@@ -302,7 +302,7 @@ def _fit_once(params, data, setup: FitSetup, *, log=print, bed_settings=None) ->
 
         sol = so.least_squares(fun, x0, jac=problem.jacobian, bounds=(bounds_lo, bounds_hi),
                                method="trf", x_scale=1.0, max_nfev=setup.max_iterations,
-                               xtol=1e-10, ftol=1e-10, gtol=1e-10)
+                               xtol=1e-8, ftol=1e-8, gtol=1e-8)
         r, J, rows, evs = problem.evaluate(sol.x)
         value = problem.constants(sol.x)
         # covariance of the log-constants (residuals weighted by the measurement sd)

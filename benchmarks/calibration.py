@@ -51,8 +51,10 @@ def synthetic(out):
 
 
 def reduced_problem():
+    """Three constants, four points; the other constants held at the data's true values."""
     data = load_testbed_csv(DATA / "synthetic_testbed.csv")
     truth = json.loads((DATA / "synthetic_truth.json").read_text())["true"]
+    params = load_parameter_set()
     sub = TestBedData(path=data.path, points=[data.point(n) for n in ("s02", "s05", "s07", "s10")])
     names = ("combustion.K", "combustion.act0", "friction.chen_flynn.alpha")
     start = {"combustion.K": 0.7 * truth["combustion.K"], "combustion.act0": 1.3 * truth["combustion.act0"],
@@ -60,12 +62,14 @@ def reduced_problem():
     setup = fitmod.FitSetup(parameters=names, start=start,
                             quantities=("p_max", "p_max_angle", "imep", "fmep"), max_iterations=30,
                             workers=2)
-    return sub, truth, names, start, setup
+    for n, v in truth.items():
+        if n not in names:
+            params = params.override(n, v)
+    return params, sub, truth, names, start, setup
 
 
 def nelder_mead():
-    params = load_parameter_set()
-    sub, truth, names, start, setup = reduced_problem()
+    params, sub, truth, names, start, setup = reduced_problem()
     t0 = time.perf_counter()
     res = fitmod.fit(params, sub, setup, log=print)
     grad = {"model_evaluations": res.model_evaluations, "objective_final": res.objective_final,

@@ -313,7 +313,9 @@ def _fit_once(params, data, setup: FitSetup, *, log=print, bed_settings=None) ->
         norms = np.linalg.norm(J, axis=0)
         s_scaled = np.linalg.svd(J / np.maximum(norms, 1e-300), compute_uv=False)
         std_error = {n: value[n] * sd_log[k] for k, n in enumerate(names)}
-        ci95 = {n: (value[n] * math.exp(-1.96 * sd_log[k]), value[n] * math.exp(1.96 * sd_log[k]))
+        # a constant the data cannot fix has a huge log-interval: it saturates at 0 and inf
+        ci95 = {n: (value[n] * math.exp(-min(1.96 * sd_log[k], 700.0)),
+                    value[n] * math.exp(min(1.96 * sd_log[k], 700.0)))
                 for k, n in enumerate(names)}
         traces = {}
         for pt, ev in zip(problem.points, evs):

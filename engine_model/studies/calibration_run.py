@@ -33,6 +33,17 @@ def _json_number(v):
     return v if math.isfinite(v) else None
 
 
+def _finite(obj):
+    """``obj`` with every non-finite number replaced by None (strict JSON has no inf/nan)."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return _json_number(obj)
+    return obj
+
+
 def calibration_report(result, params, truth=None, missing=None, mode="cylinder"):
     """The content of ``calibration.json``."""
     out = {"mode": mode, "parameters": {}}
@@ -122,8 +133,8 @@ def run_calibration(config_path, out, *, params=None, log=print):
     out.mkdir(parents=True, exist_ok=True)
     missing = {q: names for q, names in data.missing().items() if names}
     report = calibration_report(result, params, cfg.truth, missing, cfg.mode)
-    (out / "calibration.json").write_text(json.dumps(report, indent=1, default=_json_number)
-                                          + "\n")
+    (out / "calibration.json").write_text(json.dumps(_finite(report), indent=1,
+                                                     default=_json_number) + "\n")
     with (out / "residuals.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["point", "quantity", "measured_si", "model_si", "sd_si", "normalised"])

@@ -190,3 +190,37 @@ def test_bad_test_bed_data_exit_with_status_2_naming_file_row_and_column(tmp_pat
     assert main(["calibrate", str(cfg), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "d.csv:2" in err and "p_max" in err and "9x" in err
+
+
+def test_the_run_folder_holds_report_residuals_parameter_file_and_figures(analytic, params,
+                                                                         tmp_path):
+    """calibrate's outputs (with the stand-in bed): strict JSON with every fitted constant's
+    start, value, std_error, ci95 and true value; a parameter file that loads with the fitted
+    values; the residual table; the figure."""
+    import json
+
+    from engine_model.calibration.testbed_data import write_testbed_csv
+    from engine_model.studies.calibration_run import run_calibration
+
+    truth = _truth(params)
+    write_testbed_csv(_data(params, truth, np.random.default_rng(3)).points, tmp_path / "d.csv")
+    (tmp_path / "truth.json").write_text(json.dumps({"true": truth}))
+    names = ", ".join(f'"{n}"' for n in NAMES)
+    (tmp_path / "c.toml").write_text(f'[data]\nfile = "d.csv"\ntruth = "truth.json"\n'
+                                     f'[fit]\nparameters = [{names}]\n')
+    out = tmp_path / "out"
+    rep = run_calibration(tmp_path / "c.toml", out, log=lambda m: None)
+    text = (out / "calibration.json").read_text()
+    assert "Infinity" not in text and "NaN" not in text
+    saved = json.loads(text)
+    for n in NAMES:
+        e = saved["parameters"][n]
+        assert set(e) >= {"start", "value", "std_error", "ci95", "true", "unit"}
+        assert e["ci95"][0] < e["value"] < e["ci95"][1]
+    assert saved["model_evaluations"] == rep["model_evaluations"] > 0
+    fitted = load_parameter_set(out / "calibrated.toml")
+    for n in NAMES:
+        assert fitted.value(n) == pytest.approx(saved["parameters"][n]["value"], rel=1e-9)
+    rows = (out / "residuals.csv").read_text().splitlines()
+    assert rows[0].startswith("point,quantity,measured_si,model_si") and len(rows) == 1 + 8 * 3
+    assert (out / "measured_vs_model.png").stat().st_size > 1000

@@ -71,10 +71,41 @@ def test_natural_frequencies_match_generalised_eigenvalues(params, kind, over):
     print(kind, over, "DAE:", np.round(f, 4), "M/K:", np.round(ref, 4))
     assert f.shape == ref.shape
     assert np.max(np.abs(f - ref) / ref) < 1e-8
-    if not over:
-        # engine-data.md section 6: the lowest mode about 60-75 Hz (5e5 N m/rad gives ~60 Hz)
-        assert 58.0 < f[0] < 76.0
     assert natural_frequencies(P, "rigid") == []
+
+
+#: paper footnote 2: at the rated 1500 rpm "the engine operates close to resonance with the
+#: 3rd harmonic order of the first natural mode": 3 x 1500 / 60 = 75 Hz (the packaged
+#: crankshaft.first_mode_frequency states the same figure)
+PAPER_FIRST_MODE_HZ = 3 * 1500.0 / 60.0
+
+
+def _first_mode_from_mk(P, kind):
+    return float(_reference_frequencies(P, kind)[0])
+
+
+def test_first_torsional_mode_two_mass_is_the_papers_75_hz(params):
+    """M/K eigenvalues (assembled here from the packaged inertias and stiffness) against the
+    paper's 75 Hz to 1 %.  The former band, 58-76 Hz, accepted the data sheet's rejected
+    5e5 N m/rad (60 Hz, on the 3rd order at 1180 rpm)."""
+    f1 = _first_mode_from_mk(params, "two_mass")
+    print(f"two-mass first mode {f1:.3f} Hz")
+    assert params.value("crankshaft.first_mode_frequency") == PAPER_FIRST_MODE_HZ
+    assert abs(f1 - PAPER_FIRST_MODE_HZ) < 0.01 * PAPER_FIRST_MODE_HZ
+    # and the band rejects the data sheet's 5e5 N m/rad
+    soft = _first_mode_from_mk(params.with_overrides({"crankshaft.stiffness": 5e5}), "two_mass")
+    assert abs(soft - PAPER_FIRST_MODE_HZ) > 0.01 * PAPER_FIRST_MODE_HZ
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "PAPER CLAIM NOT MET to 1 %: the chain crankshaft's first mode is 74.17 Hz, 1.1 % below "
+    "the paper's 75 Hz (footnote 2): its throw stiffness (3e6 N m/rad, grade D, the geometric "
+    "mean of the data sheet's 1e6-1e7) adds compliance to the 7.8e5 coupling that was sized "
+    "on the two-mass model (74.9 Hz)"))
+def test_first_torsional_mode_chain_is_the_papers_75_hz(params):
+    f1 = _first_mode_from_mk(params, "chain")
+    print(f"chain first mode {f1:.3f} Hz")
+    assert abs(f1 - PAPER_FIRST_MODE_HZ) < 0.01 * PAPER_FIRST_MODE_HZ
 
 
 def test_static_twist_is_an_equilibrium(params):

@@ -35,6 +35,17 @@ def test_motored_adiabatic_cycle_is_reversible_and_isentropic():
         gas.SP = s0, p
         worst = max(worst, abs(T - gas.T) / gas.T)
     assert worst < 2e-4, worst
+    # the volume the cylinder runs on against slider-crank kinematics written here with the
+    # engine's published geometry (paper Table 1: bore 140 mm, stroke 180 mm; engine-data.md
+    # section 2: rod 340 mm, compression ratio 17.7): V = V_c + A (r (1 - cos phi)
+    # + L (1 - sqrt(1 - (r/L)^2 sin^2 phi))), V_c = V_d / (CR - 1).  A rod 5 % longer moves
+    # V by up to 0.6 % at mid-stroke; the integration holds phi to about 1e-12.
+    bore, r, L, cr = 0.140, 0.090, 0.340, 17.7
+    area = math.pi * bore ** 2 / 4
+    phi = -math.pi + SPEED * RPM * t
+    x = r * (1 - np.cos(phi)) + L * (1 - np.sqrt(1 - (r / L) ** 2 * np.sin(phi) ** 2))
+    V = area * 2 * r / (cr - 1) + area * x
+    assert np.max(np.abs(res["cyl.V"] - V) / V) < 1e-8
 
 
 def test_fired_closed_cycle_energy_balance():
@@ -91,8 +102,21 @@ def test_fired_cycle_with_gas_exchange_meets_the_expected_ranges(periodic_75):
     fig = cycle_figures(res)
     print({k: round(v, 4) for k, v in fig.items()})
     assert 4.0 <= fig["ignition_delay_deg"] <= 10.0
-    assert 1.0 <= fig["p_max_angle_deg"] <= 10.0
+    # REGRESSION GUARD of the combustion calibration (not physics): measured 7.75 deg after
+    # TDC.  The former band, 1-10 deg, held both the paper's 1-4 deg and this model's 7-8 deg,
+    # so it could catch neither; the paper's figure is the strict xfail below.
+    assert 7.0 <= fig["p_max_angle_deg"] <= 8.5
     assert fig["burnt_by_evo"] >= 0.99
     assert 0.40 <= fig["indicated_efficiency"] <= 0.50
     assert 0.12 <= fig["wall_heat_fraction"] <= 0.30
     assert abs(fig["mass_balance_error"]) < 1e-3  # air in + fuel = exhaust out over the cycle
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "PAPER CLAIM NOT MET: peak pressure (and with it the peak bearing loads) 1-4 deg after "
+    "firing TDC (paper Fig. 11-12, engine-data.md section 9: 'peak bearing loads 1-4 deg after "
+    "firing TDC'); this combustion calibration puts it 7-8 deg after TDC, and calibration/"
+    "peak_pressure_phasing.py found no point within the data sheet's bounds that reaches it"))
+def test_paper_peak_pressure_1_to_4_deg_after_tdc(periodic_75):
+    fig = cycle_figures(periodic_75[2])
+    assert 1.0 <= fig["p_max_angle_deg"] <= 4.0, fig["p_max_angle_deg"]

@@ -12,8 +12,9 @@ first part of the transient (see the printed summary).
   again here in numpy from the paper and evaluated on the stored trace
   (pressure, crank angle, speed, crank acceleration); the acceleration the
   model used is checked against the time derivative of the traced speed;
-* (b) big end = crank pin and journal = main bearing at every instant (paper
-  finding), and the loads fall from the piston towards the crankshaft along
+* (b) big end = crank pin and journal = main bearing at every instant (a
+  SELF-CONSISTENCY check, true by construction: one force in two frames; the
+  paper states it as a finding), and the loads fall from the piston towards the crankshaft along
   each cylinder's own chain B0 > B1 = B2 > B3 (own throw) per cycle;
 * (c) per cycle, the maximum load and where it occurs (deg after firing TDC;
   the paper's 181-184 deg are 1-4 deg here) and the loading rate in kN/s;
@@ -183,7 +184,9 @@ def test_model_loads_match_independent_eq5_10(runs, rod):
 
 # --------------------------------------------------------------- (b) ---
 
-def test_big_end_equals_crank_pin_and_journal_equals_main(runs):
+def test_consistency_big_end_equals_crank_pin_and_journal_equals_main(runs):
+    """SELF-CONSISTENCY (true by construction, not physics): one force in two frames, in
+    the trace and in the cycle table."""
     tr = runs["lumped"].trace
     for c in range(1, 7):
         be, cp = tr[f"bearings{c}.big_end_total"], tr[f"bearings{c}.crank_pin_total"]

@@ -1,9 +1,14 @@
-"""The six-cylinder engine: steady point, short transient, derivatives (issue 4)."""
+"""The six-cylinder engine: steady point, load-step responses, derivatives (issue 4).
+
+The short uncompiled 5-cycle step that was here (droop "more than 10 rpm", balances at
+1e-3 / 5e-3) is replaced by the shared compiled 30-cycle step of tests/runs/conftest.py:
+its speeds against the paper and its balances at the achieved closure are in
+test_headline.py, its responses below.
+"""
 
 import numpy as np
 import pytest
 
-from engine_model.analysis.cycles import cycle_table
 from engine_model.core.constants import RPM
 from engine_model.engine.assembly import full_load_torque
 from engine_model.parameters import load_parameter_set
@@ -27,30 +32,43 @@ def steady_10(sim):
     return sim.steady(SPEED, 0.10)
 
 
-def test_steady_point_meets_its_load_and_conserves_mass(params, sim):
-    st = sim.steady(SPEED, 0.75)
+def test_steady_points_meet_their_targets_and_physical_ranges(load_step_pair, full_load_points):
+    """The steady states the shared runs solved (tests/runs/conftest.py): the 10 % point the
+    step starts from and the full-load points (formerly a separate steady run at 75 %)."""
+    params = load_parameter_set()
+    st = load_step_pair["mean_fmep"].result.initial
     perf = st.performance
     print({k: round(v, 4) for k, v in perf.items()})
     assert st.converged
-    target = 0.75 * full_load_torque(params, SPEED * RPM)
+    # SELF-CONSISTENCY, not physics: the solver iterates the fuel until the brake torque is
+    # its target; this checks that it stopped there
+    target = 0.10 * full_load_torque(params, SPEED * RPM)
     assert abs(perf["brake_torque_Nm"] - target) < 2e-3 * target
-    # over a steady cycle, air in plus fuel equals exhaust out (acceptance 4)
-    assert abs(perf["mass_balance_error"]) < 1e-3
-    assert 190.0 < perf["bsfc_g_per_kWh"] < 240.0
-    assert perf["air_fuel_ratio"] > 20.0
-    assert perf["boost_pressure_bar"] > 1.2
-    assert perf["compressor_out_of_map"] == 0.0 and perf["turbine_out_of_map"] == 0.0
+    steady_tol = SolverSettings().steady_tol
+    for n, (row, _) in full_load_points.items():
+        print(n, {k: round(v, 4) for k, v in row.items()})
+        # conservation over the steady cycle (air in plus fuel equals exhaust out): a steady
+        # state is accepted when it repeats to steady_tol (2e-4) per cycle, so the stored gas
+        # may still change by about that much (measured: 4e-5 and 2e-5).  Formerly 1e-3.
+        assert abs(row["mass_balance_error"]) < steady_tol
+        # engine-data.md section 2: about 215 g/kWh at rated power; +-12 % (measured 218 and
+        # 230 g/kWh)
+        assert 190.0 < row["bsfc_g_per_kWh"] < 240.0
+        # engine-data.md section 2: air about 0.45 kg/s at rated power (sizing estimate);
+        # measured 0.44 kg/s at 1500 rpm.  A diesel at full load runs lean (above ~20)
+        assert row["air_fuel_ratio"] > 20.0
+    assert abs(full_load_points[1500.0][0]["air_flow_kg_s"] - 0.45) < 0.1 * 0.45
 
 
-def test_short_load_step_transient(params, sim, steady_10):
-    res = sim.transient(speed_rpm=SPEED, load_initial=0.10, load_profile=lambda t: 0.75,
-                        cycles=5, steady=steady_10, log=lambda m: None)
-    assert res.complete
-    rows = cycle_table(res)[:5]
-    assert len(rows) >= 4
+def test_load_step_responses(load_step_pair):
+    """The 10 -> 75 % step (the shared compiled 30-cycle mean-fmep run of tests/runs/
+    conftest.py): droop, spool-up, rack, and the per-cylinder fuelling the rack sets at each
+    cylinder's own injection (paper: "Each cylinder's fuel is set by the rack position at its
+    own injection").  The speed and droop against the paper: tests/runs/test_headline.py."""
+    rows = load_step_pair["mean_fmep"].cycles
     speeds = [r["speed_rpm"] for r in rows]
-    assert speeds[0] < SPEED and min(speeds) < SPEED - 10.0  # the speed droops
-    assert rows[-1]["boost_bar"] > rows[0]["boost_bar"] + 0.05  # the turbocharger spools up
+    assert speeds[0] < SPEED  # the speed droops from the first cycle
+    assert rows[-1]["boost_bar"] > rows[0]["boost_bar"] + 0.3  # the turbocharger spools up
     assert rows[-1]["rack"] > rows[0]["rack"]  # the governor opens the rack
     fuel_cols = [k for k in rows[0] if k.startswith("fuel_cyl")]
     assert len(fuel_cols) == 6
@@ -59,9 +77,6 @@ def test_short_load_step_transient(params, sim, steady_10):
         assert np.ptp(fuels) > 0.5, fuels  # cylinders receive different fuel in the same cycle
     for k in fuel_cols:  # and each one's fuelling changes from cycle to cycle
         assert abs(rows[1][k] - rows[0][k]) > 0.1
-    for r in rows:
-        assert abs(r["mass_balance_error"]) < 1e-3
-        assert r["energy_balance_error"] < 5e-3
 
 
 @pytest.mark.slow

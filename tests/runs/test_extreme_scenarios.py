@@ -72,28 +72,47 @@ def test_load_step_to_full_load_and_overload(tmp_path, name, final):
 
 @pytest.mark.slow
 def test_cold_oil_with_detailed_friction(tmp_path):
-    """Oil at 20 degC: higher friction (fmep) than at 90 degC, and the run still completes."""
+    """Oil at 20 degC: higher friction (fmep) than at 90 degC, and the run still completes.
+
+    The 90 degC reference is the detailed model's steady state at the scenario's initial
+    point (1180 rpm, 10 % load): the cold run's first cycle, at that load and about that
+    speed, must carry more friction (paper Eq. 12: the viscosity rises as the oil cools;
+    its Fig. 16: 60 degC already droops more).  Until issue 18 the test asserted only that
+    the run completed.
+    """
+    from engine_model.engine.options import ModelOptions
+    from engine_model.parameters import load_parameter_set
+    from engine_model.simulation import Simulation
+
     r, summary, rows = run_scenario("cold_oil_20C", tmp_path)
     assert_completed(r, summary, rows)
     assert summary["speed_final_rpm"] > 900.0
+    warm = Simulation(load_parameter_set(), ModelOptions(friction="detailed")).steady(1180.0, 0.10)
+    cold_fmep = float(rows[0]["fmep_bar"])
+    print(f"fmep: 20 degC cycle 1 {cold_fmep:.4f} bar, 90 degC steady at 10 % "
+          f"{warm.performance['fmep_bar']:.4f} bar")
+    assert cold_fmep > warm.performance["fmep_bar"]
 
 
 @pytest.mark.slow
 def test_low_total_inertia(tmp_path):
-    """3 kg m^2 instead of 15.6: the run completes, but it does not settle.
+    """3 kg m^2 instead of 15.6: the run completes, balanced and bounded.
 
-    Measured: from about cycle 20 the governor (tuned with the paper's 15.6 kg m^2) hunts,
-    the speed swinging between about 1108 and 1150 rpm with a period of three cycles and the
-    rack between 0.63 and 0.90, while the balances stay closed (below 2e-4).  The test holds
-    that outcome: complete, balanced, bounded (no stall, no run-away), and hunting (so that a
-    change that damps it shows here and the statement is revisited).
+    Measured (issue 7): from about cycle 20 the governor (tuned with the paper's 15.6 kg m^2)
+    hunts, the speed swinging between about 1108 and 1150 rpm with a period of three cycles
+    and the rack between 0.63 and 0.90, while the balances stay closed (below 2e-4).  The test
+    holds what must hold: complete, balanced, bounded (no stall, no run-away).  It used to
+    assert also that the speed keeps hunting (a swing over 1 % in the last 12 cycles): that
+    is a defect of today's governor, not a requirement, and a governor that settled would
+    have failed it (issue 18).
     """
     r, summary, rows = run_scenario("low_inertia_3", tmp_path)
     assert_completed(r, summary, rows)
     speeds = [float(x["speed_rpm"]) for x in rows]
-    assert 1050.0 < min(speeds) and max(speeds) < 1200.0
     last = speeds[-12:]
-    assert (max(last) - min(last)) / (sum(last) / len(last)) > 1e-2  # still hunting
+    print(f"speed {min(speeds):.1f}-{max(speeds):.1f} rpm; swing over the last 12 cycles "
+          f"{(max(last) - min(last)) / (sum(last) / len(last)) * 100:.2f} %")
+    assert 1050.0 < min(speeds) and max(speeds) < 1200.0
 
 
 @pytest.mark.slow

@@ -69,9 +69,10 @@ def test_cold_oil_droops_more(comparison):
     assert d["final_droop_rpm"] > d["reference_final_droop_rpm"]
 
 
-def test_cycle_table_reports_the_acting_friction(comparison):
-    # with the detailed model, cycles.csv's friction columns are the detailed friction's: the
-    # reduced fmep (corrected Eq. 32) and the shares of the seven components summing to one
+def test_consistency_cycle_table_reports_the_acting_friction(comparison):
+    # SELF-CONSISTENCY of the report (columns against each other, not physics): with the
+    # detailed model, cycles.csv's friction columns are the detailed friction's: the reduced
+    # fmep (corrected Eq. 32) and the shares of the seven components summing to one
     det90 = comparison[0][1]
     components = ("ring_pack", "skirt", "big_end", "main", "valve_train", "injection",
                   "shared_auxiliaries")

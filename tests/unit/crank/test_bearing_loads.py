@@ -5,8 +5,11 @@ References:
 * an independent vector construction in the engine plane: rod force along the
   rod, centrifugal forces of the rotating masses, reactions, each projected on
   the frame the module docstring names;
-* the paper's qualitative statements (big end = crank pin, journal = main
-  bearing, loads decreasing from piston to crank at the firing peak).
+* the paper's qualitative statement that the loads decrease from piston to crank
+  at the firing peak;
+* SELF-CONSISTENCY (labelled as such): big end = crank pin and journal = main
+  bearing hold by construction (each pair is one force, or its reaction, in two
+  frames), so those checks guard the frame transformations, not the paper's finding.
 """
 import math
 
@@ -108,8 +111,10 @@ def test_matches_independent_vector_construction(phi, w, e, p):
 
 
 @pytest.mark.parametrize("phi,w,e,p", SAMPLES)
-def test_big_end_equals_crank_pin_and_journal_equals_main(phi, w, e, p):
-    """Exact at every angle: each pair is one force (or its reaction) in two frames."""
+def test_consistency_big_end_and_crank_pin_are_one_force_in_two_frames(phi, w, e, p):
+    """SELF-CONSISTENCY, true by construction (not physics): each pair is one force (or its
+    reaction) expressed in two frames, so equal magnitudes check the frame rotations only.
+    The paper's "big end = crank pin" finding is no evidence of anything in this model."""
     got = loads(phi, w, e, p)
     assert got.big_end.total == pytest.approx(got.crank_pin.total, rel=1e-12)
     assert got.journal.total == pytest.approx(got.main.total, rel=1e-12)
@@ -125,8 +130,6 @@ def test_loads_decrease_from_piston_to_crank_at_firing_peak(deg_after_tdc):
     got = loads(phi, W_1180, 0.0, p)
     F_g = cr.gas_force(p, P_ATM, BORE)
     assert F_g > got.small_end.total > got.big_end.total > got.journal.total
-    assert got.big_end.total == pytest.approx(got.crank_pin.total, rel=1e-12)
-    assert got.journal.total == pytest.approx(got.main.total, rel=1e-12)
 
 
 def test_throw_angles_of_the_1_5_3_6_2_4_shaft():

@@ -113,14 +113,18 @@ def test_main_command_runs_the_10_75_transient(tmp_path):
     assert json.loads((out / "run_info.json").read_text())["wall_time_s"] > 0
     assert summary["complete"] and summary["cycles"] >= 100
     print(json.dumps(summary, indent=1))
-    # governor droop speed: the paper ends near 1140 rpm
-    assert 1120.0 < summary["speed_final_rpm"] < 1160.0
+    # governor droop speed: the paper ends at 1140 rpm (text on Fig. 20), stated to the
+    # nearest 10 rpm: +-5 rpm (the former 1120-1160 rpm was +-50 % of the 40 rpm droop);
+    # measured 1141.88 rpm
+    assert abs(summary["speed_final_rpm"] - 1140.0) <= 5.0
     assert summary["speed_min_rpm"] <= summary["speed_final_rpm"]
     import csv
 
     rows = list(csv.DictReader(open(out / "cycles.csv")))
     boost = [float(r["boost_bar"]) for r in rows]
     assert boost[2] < boost[-1] - 0.2  # turbocharger lag: boost builds up over many cycles
-    assert max(abs(float(r["mass_balance_error"])) for r in rows) < 1e-3
+    # the closure achieved at the default tolerances (tests/runs/headline_setup.py)
+    from headline_setup import MASS_BALANCE_BAND
+    assert max(abs(float(r["mass_balance_error"])) for r in rows) < MASS_BALANCE_BAND
     for f in ("response.png", "fuelling.png", "trace.h5", "cycles.csv"):
         assert (out / f).stat().st_size > 0

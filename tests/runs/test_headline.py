@@ -133,6 +133,34 @@ def test_paper_chen_flynn_uses_the_peak_pressure(full_load_points, speed):
     assert abs(held - true_peak) < 3e-3 * true_peak
 
 
+#: the turbine's flow law (T1) and its design constants, turbo/map_model.py (TurbineMapModel:
+#: FP_max 4.5e-5 kg s^-1 K^0.5 Pa^-1 sized for the full-load boost of engine-data.md section 2,
+#: k_t 1.8, c_N 0.06, top speed line 4200 rpm K^-0.5); the packaged map
+#: (data/maps/turbine.csv) tabulates it.  FP = FP_max (1 - c_N (n_t / n_max)^2)
+#: sqrt(1 - PR^-k_t), FP = mdot sqrt(T_in) / p_in, PR = p_in / p_ambient.
+TURBINE_FP_MAX, TURBINE_K_T, TURBINE_C_N, TURBINE_N_MAX = 4.5e-5, 1.8, 0.06, 4200.0
+
+
+@pytest.mark.parametrize("speed", [TABLE1_TORQUE_RPM, TABLE1_POWER_RPM])
+def test_turbine_swallowing_capacity_at_full_load(full_load_points, packaged_parameters, speed):
+    """The exhaust flow the turbine passes at full load, at every output point of the cycle,
+    against the flow law (T1) evaluated here at the exhaust manifold's pressure and
+    temperature and the rotor speed.  No published figure pins the boost closely (the data
+    sheet's "near 2.2" at rated power is a sizing estimate; the model has 2.43), so the
+    swallowing capacity is guarded by its design law: measured agreement 1.5e-6 (the
+    map's interpolation); band 1e-3.  A capacity 10 % off misses by 10 %."""
+    tr = full_load_points[speed][1].trace
+    p, T = tr["exhaust_manifold.p"], tr["exhaust_manifold.T"]
+    pr = p / packaged_parameters.value("ambient.pressure")
+    n_t = tr["turbo.w"] / RPM / np.sqrt(T)
+    fp = (TURBINE_FP_MAX * (1 - TURBINE_C_N * (n_t / TURBINE_N_MAX) ** 2)
+          * np.sqrt(1 - pr ** -TURBINE_K_T))
+    ratio = tr["turbine.mdot"] * np.sqrt(T) / p / fp
+    print(f"{speed:.0f} rpm: expansion ratio {pr.min():.3f}-{pr.max():.3f}, model / (T1) "
+          f"{ratio.min():.7f}-{ratio.max():.7f}")
+    assert np.max(np.abs(ratio - 1.0)) < 1e-3
+
+
 # ============================================================== the 10 -> 75 % step
 
 def test_load_step_runs_complete(load_step_pair):

@@ -58,7 +58,21 @@ def _kernel_manager(spec_root: Path):
     return km
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+#: notebooks whose run is long and asserts no figure, moved to ``slow`` by issue 18 to keep
+#: the default suite within CI's 15 minutes once the headline engine runs joined it (cold
+#: cache, 2 shared cores: crank_train 168 s, friction 78 s of a 16-minute suite).  Their key
+#: numbers are asserted in the default suite elsewhere: the first torsional mode
+#: (tests/physics/test_crankshaft.py), the mean-fmep versus detailed droop
+#: (tests/runs/test_headline.py).  They still run with --run-slow.
+SLOW_NOTEBOOKS = {"crank_train.ipynb", "friction.ipynb"}
+
+
+def _run_params(paths):
+    return [pytest.param(p, id=p.name, marks=[pytest.mark.slow] if p.name in SLOW_NOTEBOOKS
+                         else []) for p in paths]
+
+
+@pytest.mark.parametrize("path", _run_params(NOTEBOOKS))
 def test_notebook_runs(path, tmp_path):
     workdir = tmp_path / "work"
     workdir.mkdir()

@@ -2,7 +2,7 @@
 
 The suite runs uncompiled (tests/conftest.py sets ENGINE_MODEL_COMPILE=0); these
 fixtures lift that while they build and run their models, so that the engine-level
-runs use compiled C (a 30-cycle transient: about 1 minute compiled against about
+runs use compiled C (a 20-cycle transient: well under a minute compiled against about
 6 uncompiled).  The compiled libraries are cached in ``.pytest_cache`` (a fresh clone
 pays one compile per distinct model, about 35-60 s each).
 

@@ -13,14 +13,15 @@ from engine_model.core.compiled import ENV_COMPILE
 FULL_LOAD_SPEEDS = (1250.0, 1500.0)
 #: the paper's nominal transient: 10 -> 75 % load at 1180 rpm, constant governor setting
 STEP_SPEED, STEP_FROM, STEP_TO = 1180.0, 0.10, 0.75
-#: cycles of the headline transients: the speed has settled to 0.02 rpm per cycle by cycle
-#: 30 (measured: 1141.83 -> 1141.84 rpm over cycles 27-30; 1141.88 rpm at 120 cycles) and
-#: the boost has made 95 % of its rise (1.81 of 1.83 bar)
-STEP_CYCLES = 30
+#: cycles of the headline transients: by cycle 20 the speed is within 0.1 rpm of its end
+#: value (measured, mean fmep: 1141.79 rpm at cycle 20, 1141.84 at 30, 1141.88 at 120) and
+#: the boost has made 90 % of its rise (1.76 of 1.83 bar); 20 rather than 30 cycles keeps the
+#: default suite within CI's 15 minutes
+STEP_CYCLES = 20
 
 #: BALANCE BANDS: what the model achieves with the default solver settings, with a margin;
 #: retune here if SolverSettings.rtol/atol change (engine_model/simulation/settings.py).
-#: Measured worst cycle of the 30-cycle step at rtol 3e-6 / atol 3e-8: mass 2.2e-6 (mean
+#: Measured worst cycle of the 30-cycle step (20 in the suite) at rtol 3e-6 / atol 3e-8: mass 2.2e-6 (mean
 #: fmep; settings.py: 3.0e-6 over 120 cycles, 1.2e-6 at rtol 1e-6), energy 6.8e-5 (README:
 #: 7.9e-5 on the main run; up to 2e-4 at looser tolerances).  Margin about 3x on the worst
 #: default figure: mass 1e-5 (rtol 1e-5 / atol 1e-7 gives 7.0e-6 and still passes; atol 1e-6

@@ -1,7 +1,7 @@
 """The six-cylinder engine: steady point, load-step responses, derivatives (issue 4).
 
 The short uncompiled 5-cycle step that was here (droop "more than 10 rpm", balances at
-1e-3 / 5e-3) is replaced by the shared compiled 30-cycle step of tests/runs/conftest.py:
+1e-3 / 5e-3) is replaced by the shared compiled 20-cycle step of tests/runs/conftest.py:
 its speeds against the paper and its balances at the achieved closure are in
 test_headline.py, its responses below.
 """
@@ -61,7 +61,7 @@ def test_steady_points_meet_their_targets_and_physical_ranges(load_step_pair, fu
 
 
 def test_load_step_responses(load_step_pair):
-    """The 10 -> 75 % step (the shared compiled 30-cycle mean-fmep run of tests/runs/
+    """The 10 -> 75 % step (the shared compiled 20-cycle mean-fmep run of tests/runs/
     conftest.py): droop, spool-up, rack, and the per-cylinder fuelling the rack sets at each
     cylinder's own injection (paper: "Each cylinder's fuel is set by the rack position at its
     own injection").  The speed and droop against the paper: tests/runs/test_headline.py."""

@@ -51,7 +51,7 @@ CF_ALPHA_PA, CF_BETA, CF_GAMMA_PA_S_PER_M = 0.111e5, 0.004, 0.1136e5
 PAPER_FINAL_RPM = 1140.0
 PAPER_DROOP_RPM = STEP_SPEED - PAPER_FINAL_RPM  # 40 rpm
 #: the paper states the speed to the nearest 10 rpm ("1140"): +-5 rpm, i.e. +-12.5 % of the
-#: 40 rpm droop.  Measured (30 cycles, default tolerances): final 1141.84 rpm (mean fmep),
+#: 40 rpm droop.  Measured (30 cycles, default tolerances): final 1141.84 rpm (mean fmep; 1141.79 at 20),
 #: maximum droop 39.9 rpm (mean fmep) and 40.5 rpm (detailed).
 PAPER_RPM_BAND = 5.0
 
@@ -179,7 +179,7 @@ def test_load_step_final_speed_and_maximum_droop_meet_the_paper(load_step_pair, 
 
 def test_load_step_turbocharger_lag(load_step_pair):
     """Paper (Fig. 16, engine-data.md section 9): turbocharger lag over the first 10 cycles,
-    the boost building over tens of cycles.  Measured: 1.26 -> 1.81 bar over 30 cycles,
+    the boost building over tens of cycles.  Measured: 1.26 -> 1.76 bar over 20 cycles (1.81 at 30),
     1.60 bar at cycle 10."""
     boost = np.array([r["boost_bar"] for r in load_step_pair["mean_fmep"].cycles])
     rise = boost[-1] - boost[0]

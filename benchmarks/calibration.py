@@ -30,17 +30,17 @@ ROOT = HERE.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
-import scipy.optimize as so  # noqa: E402
+import numpy as np
+import scipy.optimize as so
 
-from engine_model.calibration import fit as fitmod  # noqa: E402
-from engine_model.calibration.pressure_trace import load_pressure_trace, peak_pressure  # noqa: E402
-from engine_model.calibration.testbed_data import TestBedData, load_testbed_csv  # noqa: E402
-from engine_model.parameters import load_parameter_set  # noqa: E402
-from engine_model.studies.calibration_run import run_calibration  # noqa: E402
+from engine_model.calibration import fit as fitmod
+from engine_model.calibration.pressure_trace import load_pressure_trace, peak_pressure
+from engine_model.calibration.testbed_data import TestBedData, load_testbed_csv
+from engine_model.parameters import load_parameter_set
+from engine_model.studies.calibration_run import run_calibration
 
 DATA = ROOT / "calibration" / "data"
-QUIET = lambda m: None  # noqa: E731
+QUIET = lambda m: None
 
 
 def synthetic(out):
@@ -105,7 +105,7 @@ def nelder_mead():
 
 def trace(out):
     t0 = time.perf_counter()
-    rep = run_calibration(ROOT / "calibration" / "trace.toml", out / "trace", log=print)
+    run_calibration(ROOT / "calibration" / "trace.toml", out / "trace", log=print)
     tr = load_pressure_trace(DATA / "traces" / "synthetic_s06.csv", require=None)
     p_meas, a_meas = peak_pressure(tr)
     res = json.loads((out / "trace" / "calibration.json").read_text())

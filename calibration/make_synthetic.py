@@ -31,10 +31,10 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from engine_model.core.constants import RPM  # noqa: E402
-from engine_model.parameters import load_parameter_set  # noqa: E402
+from engine_model.core.constants import RPM
+from engine_model.parameters import load_parameter_set
 
 DATA = REPO / "calibration" / "data"
 POINTS = [(1000.0, 0.25), (1000.0, 0.60), (1000.0, 1.00), (1170.0, 0.40), (1170.0, 0.80),

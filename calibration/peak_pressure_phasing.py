@@ -46,14 +46,14 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-import numpy as np  # noqa: E402
-import scipy.optimize as so  # noqa: E402
+import numpy as np
+import scipy.optimize as so
 
-from engine_model.analysis.cylinder_figures import cycle_figures  # noqa: E402
-from engine_model.core.flatten import flatten  # noqa: E402
-from engine_model.core.simulate import simulate  # noqa: E402
-from engine_model.engine.test_bed import cycle_period, single_cylinder  # noqa: E402
-from engine_model.parameters import load_parameter_set  # noqa: E402
+from engine_model.analysis.cylinder_figures import cycle_figures
+from engine_model.core.flatten import flatten
+from engine_model.core.simulate import simulate
+from engine_model.engine.test_bed import cycle_period, single_cylinder
+from engine_model.parameters import load_parameter_set
 
 # speed [rpm], fuel [mg], boost [bar], charge air [K], exhaust [bar], exhaust [K]:
 # six-cylinder results (rounded) - 75 %: last cycle of the 10-75 % step; 100 %: last

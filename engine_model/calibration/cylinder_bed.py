@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from engine_model.core.constants import RPM
 from engine_model.core.flatten import flatten
 from engine_model.core.simulate import IntegrationError, build_integrator
 from engine_model.crank import kinematics as kin
@@ -204,9 +203,9 @@ class CylinderTestBed:
                 missing.append(q)
             vals.append(val)
         if missing:
-            raise ConfigError([f"point '{point.name}' (row {point.row}): the cylinder-mode "
-                               f"evaluation needs {', '.join(missing)} (the cylinder's "
-                               "boundaries), not measured"])
+            raise ConfigError([(f"point '{point.name}' (row {point.row}): the cylinder-mode "
+                                f"evaluation needs {', '.join(missing)} (the cylinder's "
+                                "boundaries), not measured")])
         return np.array(vals, dtype=float)
 
     def theta_of(self, values: dict):
@@ -283,7 +282,7 @@ class CylinderTestBed:
                              started)
 
     def _outputs(self, point, res, xs, th, fr, pb, period, derivatives, it, residual, started):
-        n, N, n_th = len(self.periodic), self.N, len(self.dae_paths)
+        n, N = len(self.periodic), self.N
         names = self.fitted
         p = np.array(res[1]).ravel()
         V = np.array(res[2]).ravel()
@@ -363,5 +362,12 @@ class CylinderTestBed:
         return val, jac
 
 
-__all__ = ["CylinderTestBed", "PointEvaluation", "PointFailure", "OUTPUTS", "BOUNDARY",
-           "FRICTION", "IntegrationError"]
+__all__ = [
+    "BOUNDARY",
+    "FRICTION",
+    "OUTPUTS",
+    "CylinderTestBed",
+    "IntegrationError",
+    "PointEvaluation",
+    "PointFailure",
+]

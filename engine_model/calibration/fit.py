@@ -268,8 +268,8 @@ def _fit_once(params, data, setup: FitSetup, *, log=print, bed_settings=None) ->
     for n in names:
         lo, hi = setup.bounds.get(n, params[n].bounds)
         if start[n] <= 0:
-            raise ConfigError([f"calibration: start value of '{n}' = {start[n]!r} must be "
-                               "positive (the fit works in its logarithm)"])
+            raise ConfigError([(f"calibration: start value of '{n}' = {start[n]!r} must be "
+                                "positive (the fit works in its logarithm)")])
         bounds_lo.append(math.log(max(lo, start[n] * 1e-6)))
         bounds_hi.append(math.log(hi) if math.isfinite(hi) else math.inf)
     evaluator = Evaluator(params, names, workers=setup.workers, **(bed_settings or {}))
@@ -306,7 +306,7 @@ def _fit_once(params, data, setup: FitSetup, *, log=print, bed_settings=None) ->
         r, J, rows, evs = problem.evaluate(sol.x)
         value = problem.constants(sol.x)
         # covariance of the log-constants (residuals weighted by the measurement sd)
-        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        _, s, Vt = np.linalg.svd(J, full_matrices=False)
         cov = (Vt.T / np.maximum(s, 1e-300) ** 2) @ Vt
         sd_log = np.sqrt(np.diag(cov))
         corr = cov / np.outer(sd_log, sd_log)

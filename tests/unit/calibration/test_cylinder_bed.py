@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from engine_model.calibration.cylinder_bed import CylinderTestBed, PointFailure
+from engine_model.calibration.cylinder_bed import CylinderTestBed
 from engine_model.calibration.fit import DEFAULT_PARAMETERS, DEFAULT_SD
 from engine_model.calibration.testbed_data import TestBedPoint
 from engine_model.core.constants import RPM
@@ -18,8 +18,8 @@ from engine_model.parameters import load_parameter_set
 from engine_model.parameters.errors import ConfigError
 
 #: about 75 % load at 1140 rpm: the six-cylinder engine's manifold states (rounded)
-POINT = dict(speed=1140.0 * RPM, fuel_per_cycle=140e-6, boost_pressure=1.83e5,
-             boost_temperature=320.0, exhaust_pressure=2.04e5, exhaust_temperature=723.0)
+POINT = {"speed": 1140.0 * RPM, "fuel_per_cycle": 140e-6, "boost_pressure": 1.83e5,
+         "boost_temperature": 320.0, "exhaust_pressure": 2.04e5, "exhaust_temperature": 723.0}
 FITTED_OUTPUTS = ("p_max", "p_max_angle", "imep", "air_flow", "fmep", "brake_torque")
 
 

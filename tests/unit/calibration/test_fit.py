@@ -5,6 +5,7 @@ against finite differences in test_cylinder_bed.py."""
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -22,7 +23,7 @@ class AnalyticBed:
     """Outputs that depend smoothly and nonlinearly on the constants and the point, with
     exact derivatives: p_max = p0 K^0.3 (act/1e4)^-0.5, imep = i0 K^0.1, fmep = alpha + 1e-3 p_max."""
 
-    fail = set()
+    fail: ClassVar[set] = set()
 
     def __init__(self, params, names, **_):
         self.params, self.names = params, list(names)

@@ -2,8 +2,8 @@
 
 Each scenario of scenarios/extreme/ is run through the command line, as a test-bed engineer
 would, and must end without a traceback, with the outcome stated in summary.json and with
-every cycle's balances within their thresholds (gas-path mass 0.1 %, energy of each cylinder
-and of the engine 0.5 %).  The six-cylinder engine's balances are also asserted for a steady
+every cycle's balances within bands of the model's measured closure (gas-path mass 1e-5,
+energy of each cylinder and of the engine 1e-3; see MASS, ENERGY).  The six-cylinder engine's balances are also asserted for a steady
 state and a short transient.  All slow (minutes each; the 500-cycle run about 20-25 minutes).
 
 Measured outcomes (2 cores shared, nice 19) are listed in the report of issue 7 and in the
@@ -20,7 +20,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 EXTREME = ROOT / "scenarios" / "extreme"
-MASS, ENERGY = 1e-3, 5e-3
+#: balance bands: the README's measured worst cycles of these scenarios are 1.1e-6 (mass) and
+#: 2.0e-4 (energy) at rtol 1e-6; at today's rtol 3e-6 the main run gives 3e-6 / 7e-5.  The bands
+#: leave about 3x (mass) and 5x (energy, the extreme conditions' kinks) above those, instead of
+#: the command line's warning thresholds (1e-3 / 5e-3), which a dropped term can pass
+MASS, ENERGY = 1e-5, 1e-3
 
 
 def run_scenario(name, tmp_path):

@@ -321,7 +321,10 @@ def test_operation_outside_the_maps_is_warned_in_log_and_summary(two_runs):
     assert warn and "cycle(s) 1-2" in warn[0]
     assert "warning: compressor outside its map in cycle(s) 1-2" in r.stderr
     assert summary["cycles_outside_maps"] == 2
-    # the balances are columns of every cycle and within their thresholds
+    # the balances are columns of every cycle and within their thresholds; these are the
+    # single-cylinder engine's first two cycles from a rough start with its compressor far off
+    # the map (a kink narrower than the 1-degree trace): measured worst 2.1e-4 (mass) and 1e-4
+    # (energy, README), so the command line's own thresholds are the right band here
     for x in rows:
         assert abs(float(x["mass_balance_gas_path"])) < 1e-3
         assert abs(float(x["energy_balance_cyl1"])) < 5e-3

@@ -56,6 +56,12 @@ def calibration_report(result, params, truth=None, missing=None, mode="cylinder"
             entry["true"] = truth[n]
             entry["error_in_std_errors"] = ((result.value[n] - truth[n]) / result.std_error[n]
                                             if result.std_error[n] > 0 else None)
+            # the fit works in ln(constant), where its standard error is exact to first order;
+            # for a constant the data hardly fix (a log-error of several units) the linear figure
+            # above is meaningless and this one is the one to read
+            sd_log = result.std_error[n] / result.value[n] if result.value[n] else 0.0
+            entry["error_in_log_std_errors"] = (math.log(result.value[n] / truth[n]) / sd_log
+                                                if sd_log > 0 and truth[n] > 0 else None)
         out["parameters"][n] = entry
     out["correlation"] = {"names": result.names,
                           "matrix": [[_json_number(v) for v in row] for row in result.correlation]}

@@ -97,7 +97,7 @@ def main(argv=None):
     if a.boundaries_only:
         return 0
     from engine_model.calibration.cylinder_bed import CylinderTestBed
-    from engine_model.calibration.fit import DEFAULT_SD
+    from engine_model.calibration.fit import DEFAULT_SD, default_sd
     from engine_model.calibration.testbed_data import TestBedPoint, write_testbed_csv
 
     params = load_parameter_set()
@@ -118,8 +118,7 @@ def main(argv=None):
         ev = bed.evaluate(pt, truth)
         sd = {}
         for q in ("p_max", "p_max_angle", "imep", "fmep", "brake_torque", "air_flow"):
-            d = DEFAULT_SD[q]
-            s = d[1] * abs(ev.outputs[q]) if isinstance(d, tuple) else d
+            s = default_sd(q, ev.outputs[q])
             sd[q] = s
             values[q] = ev.outputs[q] + s * rng.standard_normal()
         trace = None

@@ -36,7 +36,7 @@ import casadi as ca
 import numpy as np
 
 from engine_model.core.flatten import flatten
-from engine_model.core.simulate import IntegrationError, build_integrator
+from engine_model.core.simulate import build_integrator
 from engine_model.crank import kinematics as kin
 from engine_model.engine.test_bed import single_cylinder
 from engine_model.friction import chen_flynn
@@ -220,7 +220,7 @@ class CylinderTestBed:
         """Scaled periodic states of the test bed's start."""
         return (self.dae.x0() / self.xn)[self.periodic]
 
-    def evaluate(self, point, values=None, *, derivatives=True, start=None, log=None):
+    def evaluate(self, point, values=None, *, start=None, log=None):
         """The periodic cycle of ``point`` with the fitted constants at ``values`` (SI, by
         name; the parameter set's where absent); raises :class:`PointFailure`."""
         started = _time.perf_counter()
@@ -278,10 +278,10 @@ class CylinderTestBed:
                 raise
             raise PointFailure(f"point '{point.name}': cycle integration failed "
                                f"({str(err).strip().splitlines()[-1][:160]})") from err
-        return self._outputs(point, res, xs, th, fr, pb, period, derivatives, it, history[-1],
+        return self._outputs(point, res, xs, th, fr, pb, period, it, history[-1],
                              started)
 
-    def _outputs(self, point, res, xs, th, fr, pb, period, derivatives, it, residual, started):
+    def _outputs(self, point, res, xs, th, fr, pb, period, it, residual, started):
         n, N = len(self.periodic), self.N
         names = self.fitted
         p = np.array(res[1]).ravel()
@@ -344,8 +344,9 @@ class CylinderTestBed:
                    "air_flow": float(air), "fmep": float(fmep), "brake_torque": float(torque)}
         jac = {"p_max": dp_max, "p_max_angle": dang, "imep": dimep, "air_flow": dair,
                "fmep": dfmep, "brake_torque": dtorque}
-        order = np.argsort((angle + math.pi) % (4.0 * math.pi) - math.pi)
+        # the samples in crank angle from firing TDC, (-pi, 3 pi], in order
         rel = (angle + math.pi) % (4.0 * math.pi) - math.pi
+        order = np.argsort(rel)
         return PointEvaluation(outputs, {k: np.asarray(v, dtype=float) for k, v in jac.items()},
                                rel[order], p[order], dp[order], xs, it, residual,
                                _time.perf_counter() - started)
@@ -367,7 +368,6 @@ __all__ = [
     "FRICTION",
     "OUTPUTS",
     "CylinderTestBed",
-    "IntegrationError",
     "PointEvaluation",
     "PointFailure",
 ]

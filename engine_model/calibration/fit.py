@@ -147,13 +147,20 @@ class Evaluator:
             self.pool.shutdown()
 
 
+def default_sd(q, value, overrides=None):
+    """The standard deviation (SI) assumed for quantity ``q`` measured as ``value`` where the
+    data give none: ``overrides[q]`` or :data:`DEFAULT_SD` (a relative entry scales with
+    the value)."""
+    d = (overrides or {}).get(q, DEFAULT_SD[q])
+    if isinstance(d, tuple):
+        return d[1] * abs(value)
+    return d
+
+
 def _sd(setup, point, q, measured):
     if q in point.sd and point.sd[q] and point.sd[q] > 0:
         return point.sd[q]
-    d = setup.sd.get(q, DEFAULT_SD[q])
-    if isinstance(d, tuple):
-        return d[1] * abs(measured)
-    return d
+    return default_sd(q, measured, setup.sd)
 
 
 def _trace_samples(point, setup):

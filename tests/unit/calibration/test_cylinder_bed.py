@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from engine_model.calibration.cylinder_bed import CylinderTestBed
-from engine_model.calibration.fit import DEFAULT_PARAMETERS, DEFAULT_SD
+from engine_model.calibration.fit import DEFAULT_PARAMETERS, default_sd
 from engine_model.calibration.testbed_data import TestBedPoint
 from engine_model.core.constants import RPM
 from engine_model.parameters import load_parameter_set
@@ -65,8 +65,7 @@ def test_objective_gradient_matches_central_finite_differences(bed, point, base)
     values = {n: bed.params.value(n) for n in bed.fitted}
     meas = {}
     for q in FITTED_OUTPUTS:
-        d = DEFAULT_SD[q]
-        sd = d[1] * abs(base.outputs[q]) if isinstance(d, tuple) else d
+        sd = default_sd(q, base.outputs[q])
         meas[q] = (base.outputs[q] + 2.0 * sd, sd)
 
     def objective(ev):

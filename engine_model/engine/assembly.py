@@ -201,7 +201,7 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
         2 * v("geometry.crank_radius"), v("friction.chen_flynn.alpha"),
         v("friction.chen_flynn.beta"), v("friction.chen_flynn.gamma"),
         # on the chain each throw takes its equal share of the mean friction torque
-        n_throws=n if mode == "transient" and crankshaft == "chain" else 0))
+        n_throws=n if mode == "transient" and crankshaft == "chain" else 0, params=P))
     model.connect(shaft, fric.crank)
     for k, c in enumerate(cylinders if fric.n_throws else []):
         model.connect(throw_of[c], fric.throws[k])

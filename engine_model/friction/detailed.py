@@ -124,7 +124,7 @@ FRICTION_PARAMETERS = (
     "valves.velocity_smoothing", "valves.force_smoothing",
     "aux.water_pump.torque", "aux.water_pump.speed", "aux.oil_pump.torque",
     "aux.fuel_pump.torque", "aux.injection.torque", "aux.injection.duration",
-    "aux.injection.edge", "aux.omega_smoothing",
+    "aux.injection.edge", "aux.omega_smoothing", "study.torque_scale",
 )
 
 #: Friction constants deliberately not declared (see the module docstring).
@@ -332,8 +332,9 @@ class CylinderFriction(Component):
         eq.define(s.injection_torque, spike)
         eq.define(s.shared_aux_torque, share)
         eq.define(s.aux_torque, spike + share)
-        eq.define(s.torque, total.cylinder_friction_torque(res["pra"], res["bearings"],
-                                                          res["valve"], spike + share))
+        # the study factor scales the total only (the break-down above stays as modelled)
+        eq.define(s.torque, P["study.torque_scale"] * total.cylinder_friction_torque(
+            res["pra"], res["bearings"], res["valve"], spike + share))
         # torque into this component; the crank receives -torque (a loss)
         eq.define(s.crank.tau, s.torque)
 

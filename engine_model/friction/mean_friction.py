@@ -9,6 +9,7 @@ from engine_model.core.constants import DEG
 from engine_model.core.smooth import positive_part, smooth_sign
 from engine_model.cylinder.valves import valve_lift
 from engine_model.friction import chen_flynn
+from engine_model.friction import params as _params
 from engine_model.friction.params import value
 
 
@@ -59,6 +60,9 @@ class MeanFmepFriction(Component):
                        grade, source)
         self.parameter("gamma", gamma, "Pa s/m", (0.0, 1e5),
                        "Chen-Flynn mean-piston-speed coefficient", grade, source)
+        scale = _params.parameter("study.torque_scale", params)
+        self.parameter("torque_scale", scale.value, "1", scale.bounds, scale.meaning,
+                       scale.grade, scale.source)
         self.parameter("V_d", swept_volume_total, "m^3", (1e-4, 1.0), "total swept volume",
                        "derived", "geometry")
         self.parameter("stroke", stroke, "m", (0.01, 1.0), "stroke", "P", "paper Table 1")
@@ -98,7 +102,8 @@ class MeanFmepFriction(Component):
         eq.define(s.p_max, sum(s.held[i] for i in range(self.n)) / self.n)
         w = s.crank.w
         u_mean = s.stroke * w / math.pi
-        eq.define(s.fmep, chen_flynn.chen_flynn_fmep(s.p_max, u_mean, s.alpha, s.beta, s.gamma))
+        eq.define(s.fmep, s.torque_scale
+                  * chen_flynn.chen_flynn_fmep(s.p_max, u_mean, s.alpha, s.beta, s.gamma))
         eq.define(s.torque, chen_flynn.fmep_to_torque(s.fmep, s.V_d))
         if not self.n_throws:
             eq.define(s.crank.tau, s.active * s.torque * smooth_sign(w, 1.0))

@@ -196,6 +196,7 @@ FRICTION_SPECS: dict[str, Spec] = {
     "friction.chen_flynn.alpha": S("Pa"),
     "friction.chen_flynn.beta": S("1"),
     "friction.chen_flynn.gamma": S("Pa s/m"),
+    "friction.study.torque_scale": S("1"),
 }
 
 #: the other keys of the engine
@@ -368,6 +369,7 @@ _FRICTION_PREFIX = {
     "valves": "friction.valve_train",
     "aux": "friction.auxiliaries",
     "chen_flynn": "friction.chen_flynn",
+    "study": "friction.study",
 }
 
 

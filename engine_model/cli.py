@@ -103,6 +103,25 @@ def _parser():
     c.add_argument("--params", type=Path, default=None, metavar="FILE",
                    help="engine parameter file to start from (default: the packaged engine)")
     c.add_argument("--quiet", action="store_true")
+    e = sub.add_parser("sensitivity", help="derivatives of a scenario's speed droop with respect "
+                                           "to model parameters (IDAS, the whole transient)")
+    e.add_argument("scenario", type=Path, help="scenario file (TOML), e.g. "
+                   "scenarios/load_increase_10_75.toml")
+    e.add_argument("--params", default=None, metavar="NAMES",
+                   help="comma-separated dotted parameter names (default: the friction model's "
+                        "default set: oil temperature, Vogel, ring, skirt, bearing and valve-"
+                        "spring constants or Chen-Flynn alpha, beta, gamma; the friction "
+                        "torque scale and the total inertia)")
+    e.add_argument("--out", type=Path, default=None, help="output directory")
+    e.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scenario or engine parameter by dotted path, as for run")
+    e.add_argument("--method", choices=("auto", "forward"), default="auto",
+                   help="IDAS forward sensitivities (auto: forward; the adjoint is not built)")
+    e.add_argument("--initial", choices=("held", "resolved"), default="held",
+                   help="held: the steady start of the unperturbed parameters (the paper's "
+                        "comparisons); resolved: not built")
+    e.add_argument("--force", action="store_true", help="replace an existing output directory")
+    e.add_argument("--quiet", action="store_true", help="no progress output")
     q = sub.add_parser("params", help="list the engine parameters a run can --set or a "
                                       "calibration can fit")
     q.add_argument("pattern", nargs="?", default="",
@@ -224,6 +243,38 @@ def cmd_calibrate(args):
     return 0 if report["success"] else 1
 
 
+def cmd_sensitivity(args):
+    from engine_model.studies.sensitivity_run import ranking, run_sensitivity
+
+    scenario = load_scenario(args.scenario)
+    if args.set:
+        scenario = apply_sets(scenario, args.set)
+    if args.initial == "resolved":
+        raise ValueError("--initial resolved: not built yet (the derivative through the steady "
+                         "state); use --initial held")
+    names = None
+    if args.params:
+        names = [n.strip() for n in args.params.split(",") if n.strip()]
+        params = scenario.parameters
+        known = set(params.names())
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise ValueError(f"--params: unknown parameter(s) {', '.join(unknown)} (see "
+                             "engine-model params)")
+    out = args.out or Path("results") / f"sensitivity_{Path(args.scenario).stem}"
+    solver = SolverSettings(output_step_deg=scenario.run.output_step_deg, compiled=COMPILED,
+                            steady_cache=True)
+    table = run_sensitivity(scenario, out, names=names, solver=solver, method=args.method,
+                            initial=args.initial, force=args.force, log=_log(args.quiet),
+                            command=["engine-model", *sys.argv[1:]])
+    top = ", ".join(f"{n} {v:+.3g}" for n, v in ranking(table)[:3])
+    o = table["outputs"]
+    print(f"droop max {o['droop_max_rpm']['value']:.2f} rpm, final "
+          f"{o['droop_final_rpm']['value']:.2f} rpm; largest normalised sensitivities of the "
+          f"final droop [%/%]: {top}; results in {out}/")
+    return 0
+
+
 def cmd_params(args):
     params = load_parameter_set()
     rows = params.search(args.pattern) if args.pattern else params.table()
@@ -243,7 +294,8 @@ def main(argv=None):
             print(f"results written to {args.out}/")
             return 0
         return {"run": cmd_run, "steady": cmd_steady, "full-load": cmd_full_load,
-                "params": cmd_params, "calibrate": cmd_calibrate}[args.command](args)
+                "params": cmd_params, "calibrate": cmd_calibrate,
+                "sensitivity": cmd_sensitivity}[args.command](args)
     except KeyboardInterrupt as err:
         msg = str(err) if str(err) else "interrupted; earlier results were left as they were"
         print(f"engine-model: {msg}", file=sys.stderr)

@@ -1,0 +1,132 @@
+"""Droop sensitivities of the 10 -> 75 % load increase against central finite differences, and
+their cost as a multiple of one plain run (issue 15, acceptance 1-3).
+
+    python benchmarks/sensitivity.py [--cycles 120] [--friction mean_fmep,detailed]
+                                     [--names a,b,...] [--rel-step 0.02] [--out FILE]
+
+Per friction model: the steady start at 10 % load (held for every run), one plain run
+(compiled, no trace), the sensitivities of every default parameter (IDAS forward
+sensitivities through every cycle), and for each parameter two plain runs at value x (1 +- h)
+from the same start; central difference of ``droop_max_rpm`` and ``droop_final_rpm`` against
+the sensitivity.  Tolerances rtol 1e-7 / atol 1e-9 for all of them (the differences need
+it).  Prints a table, writes JSON (default benchmarks/sensitivity.json) after every parameter.
+Wall times are only meaningful with the machine to itself; the ratio sensitivity / plain run
+is measured within one run.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import numpy as np
+
+from engine_model.analysis.cycles import cycle_table
+from engine_model.engine.options import ModelOptions
+from engine_model.parameters import load_parameter_set
+from engine_model.simulation import Simulation, SolverSettings
+from engine_model.simulation.droop_sensitivity import DEFAULT_PARAMETERS, droop_sensitivities
+from engine_model.simulation.transient import run_transient
+
+SPEED, LOAD_FROM, LOAD_TO = 1180.0, 0.10, 0.75
+OUTPUTS = ("droop_max_rpm", "droop_final_rpm")
+
+
+def plain(sim, params, steady, cycles):
+    t0 = time.perf_counter()
+    r = run_transient(sim.with_changes(parameters=params), speed_rpm=SPEED, load_initial=LOAD_FROM,
+                      load_profile=lambda t: LOAD_TO, cycles=cycles, steady=steady, trace="none",
+                      log=lambda m: None)
+    speeds = np.array([row["speed_rpm"] for row in cycle_table(r, params)[:cycles]])
+    w0 = steady.speed_rpm
+    return {"droop_max_rpm": w0 - speeds.min(), "droop_final_rpm": w0 - speeds[-1],
+            "min_cycle": int(np.argmin(speeds)) + 1}, time.perf_counter() - t0
+
+
+def perturbed(params, name, sign, rel):
+    if name == "crankshaft.total_inertia":
+        ps = params
+        for k in ("crankshaft.engine_inertia", "crankshaft.brake_inertia"):
+            ps = ps.override(k, params.value(k) * (1 + sign * rel))
+        return ps, rel * params.value("crankshaft.total_inertia")
+    v = params.value(name)
+    return params.override(name, v * (1 + sign * rel)), rel * abs(v)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cycles", type=int, default=120)
+    ap.add_argument("--friction", default="mean_fmep,detailed")
+    ap.add_argument("--names", default=None, help="parameters (default: the model's default set)")
+    ap.add_argument("--rel-step", type=float, default=0.02)
+    ap.add_argument("--no-fd", action="store_true", help="sensitivities and costs only")
+    ap.add_argument("--out", type=Path, default=HERE / "sensitivity.json")
+    a = ap.parse_args(argv)
+    params = load_parameter_set()
+    solver = SolverSettings(compiled="auto", rtol=1e-7, atol=1e-9)
+    report = {"cycles": a.cycles, "rtol": solver.rtol, "atol": solver.atol,
+              "rel_step": a.rel_step, "cases": {}}
+    for friction in a.friction.split(","):
+        sim = Simulation(params, ModelOptions(friction=friction), solver)
+        names = a.names.split(",") if a.names else list(DEFAULT_PARAMETERS[friction])
+        steady = sim.steady(SPEED, LOAD_FROM)
+        plain(sim, params, steady, 1)  # compile / load the plain model before timing it
+        base, wall_plain = plain(sim, params, steady, a.cycles)
+        print(f"[{friction}] plain run: {a.cycles} cycles, {wall_plain:.1f} s; droop max "
+              f"{base['droop_max_rpm']:.3f} rpm (cycle {base['min_cycle']}), final "
+              f"{base['droop_final_rpm']:.3f} rpm", flush=True)
+        # the sensitivity model once for its compile, then timed
+        droop_sensitivities(sim, speed_rpm=SPEED, load_initial=LOAD_FROM,
+                            load_profile=lambda t: LOAD_TO, cycles=1, names=names, steady=steady)
+        t0 = time.perf_counter()
+        res = droop_sensitivities(sim, speed_rpm=SPEED, load_initial=LOAD_FROM,
+                                  load_profile=lambda t: LOAD_TO, cycles=a.cycles, names=names,
+                                  steady=steady)
+        wall_sens = time.perf_counter() - t0
+        case = {"names": names, "plain_wall_s": wall_plain, "sensitivity_wall_s": wall_sens,
+                "cost_in_plain_runs": wall_sens / wall_plain, "outputs": res.outputs,
+                "plain_outputs": base, "min_cycle": res.min_cycle, "parameters": {}}
+        print(f"[{friction}] sensitivities of {len(names)} parameters: {wall_sens:.1f} s = "
+              f"{wall_sens / wall_plain:.2f} plain runs", flush=True)
+        report["cases"][friction] = case
+        for n in names:
+            entry = {"value": res.parameters[n]["value"], "unit": res.parameters[n]["unit"]}
+            for o in OUTPUTS:
+                entry[o] = {"derivative": res.derivatives[o][n],
+                            "normalised": res.normalised(o, n)}
+            if not a.no_fd:
+                up, _ = plain(sim, perturbed(params, n, +1, a.rel_step)[0], steady, a.cycles)
+                dn, _ = plain(sim, perturbed(params, n, -1, a.rel_step)[0], steady, a.cycles)
+                h = perturbed(params, n, +1, a.rel_step)[1]
+                for o in OUTPUTS:
+                    fd = (up[o] - dn[o]) / (2 * h)
+                    d = entry[o]["derivative"]
+                    entry[o]["central_difference"] = fd
+                    entry[o]["relative_error"] = abs(d - fd) / abs(fd) if fd else math.inf
+                    entry[o]["min_cycles_fd"] = [up["min_cycle"], dn["min_cycle"]]
+            case["parameters"][n] = entry
+            shown = "  ".join(
+                f"{o}: {entry[o]['derivative']:+.4g} (norm {entry[o]['normalised']:+.3g}"
+                + (f", FD {entry[o]['central_difference']:+.4g}, err "
+                   f"{100 * entry[o]['relative_error']:.2f} %" if not a.no_fd else "") + ")"
+                for o in OUTPUTS)
+            print(f"[{friction}] {n}: {shown}", flush=True)
+            a.out.write_text(json.dumps(report, indent=1, default=float) + "\n")
+        ranking = sorted(names, key=lambda n: -abs(case["parameters"][n]["droop_final_rpm"]
+                                                   ["normalised"]))
+        case["ranking_droop_final"] = ranking
+        print(f"[{friction}] ranking (|normalised| of the final droop): {', '.join(ranking)}")
+        a.out.write_text(json.dumps(report, indent=1, default=float) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

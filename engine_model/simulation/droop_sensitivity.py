@@ -1,0 +1,272 @@
+"""Sensitivities of a load-change transient's speed droop to model parameters (IDAS, whole run).
+
+The run is the one :func:`.transient.run_transient` makes (the same start, the same chunks of
+one cycle at the initial speed, the same load input and tolerances); the parameters named by
+their dotted path become free symbols of the flat DAE, and every chunk is integrated with IDAS
+forward sensitivities seeded with the sensitivities the chunk before ended with, so the
+derivative runs through all the cycles of the transient.
+
+Outputs, from the cycle-mean speeds of the run's cycle table (cycle k spans crank angles
+4 pi (k-1) .. 4 pi k from the load change; its mean speed is 4 pi / (t_k - t_{k-1})):
+
+* ``speed_min_rpm``, ``speed_final_rpm``; ``droop_max_rpm`` = initial - minimum and
+  ``droop_final_rpm`` = initial - final (the initial speed is the operating point: it does not
+  depend on the parameters);
+* ``recovery_time_s``: see :func:`engine_model.analysis.droop.recovery_time` (where present).
+
+The cycle end times t_k solve phi(t_k; p) = 4 pi k, so dt_k/dp = -(dphi/dp)(t_k) / w(t_k)
+(the state sensitivity of the crank angle interpolated linearly between the 1 deg output
+points).  The minimum over cycles has a kink where the minimising cycle changes: its
+derivative here is that of the minimising cycle (the envelope), exact wherever the argmin
+does not switch under the perturbation; the result names the cycle.
+
+Initial state: ``initial="held"``, the paper's way of comparing models: the steady start
+(periodic state, fuel, governor setting) stays that of the unperturbed parameters; only the
+transient sees the change.  (``"resolved"``, the steady state re-solved with its derivative,
+is not built.)
+
+Parameter directions.  A dotted name may stand for several DAE parameters (a friction
+constant of every cylinder, tied); ``crankshaft.total_inertia`` is the derivative with every
+constant crank-train inertia scaled in proportion (the split between engine, throws,
+flywheel and brake held).
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from engine_model.core.constants import RPM
+from engine_model.core.simulate import build_integrator, input_segments
+from engine_model.friction.detailed import local_name
+from engine_model.parameters.schema import friction_module_name
+from engine_model.simulation.transient import prepare_transient
+
+#: the default parameters by friction model (each where that model uses it)
+DEFAULT_PARAMETERS = {
+    "detailed": ("friction.oil.temperature", "friction.oil.vogel.C", "friction.oil.vogel.theta1",
+                 "friction.oil.vogel.theta2", "friction.rings.stribeck.C",
+                 "friction.rings.stribeck.m", "friction.rings.stribeck.f0",
+                 "friction.rings.stribeck.s_cr", "friction.rings.compression.elastic_pressure",
+                 "friction.rings.oil.elastic_pressure", "friction.skirt.C_ps",
+                 "friction.bearings.main.clearance", "friction.bearings.big_end.clearance",
+                 "friction.valve_train.spring.preload", "friction.study.torque_scale",
+                 "crankshaft.total_inertia"),
+    "mean_fmep": ("friction.chen_flynn.alpha", "friction.chen_flynn.beta",
+                  "friction.chen_flynn.gamma", "friction.study.torque_scale",
+                  "crankshaft.total_inertia"),
+}
+#: the outputs and their units
+OUTPUT_UNITS = {"speed_min_rpm": "rpm", "speed_final_rpm": "rpm", "droop_max_rpm": "rpm",
+                "droop_final_rpm": "rpm", "recovery_time_s": "s"}
+#: names on the mean-fmep component (the friction model's own short names)
+_MEAN_FMEP = {"friction.chen_flynn.alpha": "alpha", "friction.chen_flynn.beta": "beta",
+              "friction.chen_flynn.gamma": "gamma", "friction.study.torque_scale": "torque_scale"}
+
+
+class SensitivityError(ValueError):
+    """A parameter that the chosen models do not use, or a run that cannot be differentiated."""
+
+
+def parameter_directions(model, name):
+    """``[(component path, parameter, weight), ...]``: d/d(name) = sum of weight x d/d(that
+    parameter) of the assembled ``model``."""
+    if name == "crankshaft.total_inertia":
+        # every constant crank-train inertia (not the turbocharger's), scaled in proportion
+        found = [(c.path, pn, par.value) for c in model.components()
+                 for pn, par in c.parameters.items()
+                 if par.unit == "kg m^2" and pn == "J" and not c.path.startswith("turbo")]
+        total = sum(v for _, _, v in found)
+        return [(path, pn, v / total) for path, pn, v in found]
+    if name == "friction.oil.temperature":
+        candidates = ["T_oil"]
+    else:
+        candidates = []
+        if name in _MEAN_FMEP:
+            candidates.append(_MEAN_FMEP[name])
+        try:
+            candidates.append(local_name(friction_module_name(name)))
+        except KeyError:
+            pass
+        candidates.append(name.replace(".", "_"))
+        if "." in name:
+            candidates.append(name.split(".", 1)[1].replace(".", "_"))
+    out = []
+    for c in model.components():
+        for cand in candidates:
+            if cand in c.parameters:
+                out.append((c.path, cand, 1.0))
+                break
+    # the mean-fmep component computes its torque "for comparison only" beside the detailed
+    # model (active = 0): a direction there changes nothing the crank sees
+    by_path = {c.path: c for c in model.components()}
+    return [(p, n, w) for p, n, w in out
+            if not ("active" in by_path[p].parameters
+                    and by_path[p].parameters["active"].value == 0.0)]
+
+
+@dataclass
+class DroopSensitivities:
+    """Outputs of the run, their derivatives and what it cost."""
+
+    outputs: dict  # name -> value (SI units of OUTPUT_UNITS)
+    derivatives: dict  # output -> {parameter: d output / d parameter (SI)}
+    parameters: dict  # name -> {"value", "unit"}
+    min_cycle: int
+    cycles: int
+    wall_time_s: float
+    method: str = "forward"
+    initial: str = "held"
+    speeds_rpm: list = field(default_factory=list)
+    speed_derivatives: np.ndarray | None = None  # (cycles, parameters) [rpm / SI]
+    cycle_end_times: list = field(default_factory=list)
+    stats: dict = field(default_factory=dict)
+
+    def normalised(self, output, name):
+        """Percent change of ``output`` per percent change of ``name`` (SI values)."""
+        y = self.outputs[output]
+        return self.derivatives[output][name] * self.parameters[name]["value"] / y if y else math.nan
+
+
+def _crossings(t, phi, k0, cycles_wanted):
+    """(cycle k, interval index i, fraction f) for every phi = 4 pi k inside this chunk."""
+    out = []
+    k = k0
+    while k <= cycles_wanted:
+        target = 4 * math.pi * k
+        if phi[-1] < target:
+            break
+        i = int(np.searchsorted(phi, target)) - 1
+        i = max(i, 0)
+        f = (target - phi[i]) / (phi[i + 1] - phi[i])
+        out.append((k, i, f))
+        k += 1
+    return out
+
+
+def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, names=None,
+                        steady=None, initial="held", method="forward", log=None):
+    """Derivatives of the droop outputs of a load-change transient of ``sim`` (a
+    :class:`~engine_model.simulation.Simulation`) with respect to ``names``.
+
+    ``load_profile(t)`` gives the load fraction (as for :func:`.transient.run_transient`);
+    ``names``: dotted parameter names (default :data:`DEFAULT_PARAMETERS` for the friction
+    model of ``sim.options``).  ``method``: "forward" (IDAS forward sensitivities, one set
+    per parameter) or "auto" (the same).  Returns :class:`DroopSensitivities`.
+    """
+    if initial != "held":
+        raise SensitivityError(f"initial = {initial!r}: only 'held' is built (the steady start "
+                               "of the unperturbed parameters)")
+    if method not in ("forward", "auto"):
+        raise SensitivityError(f"method = {method!r}: only 'forward' (or 'auto') is built")
+    started = _time.perf_counter()
+    names = list(names or DEFAULT_PARAMETERS[sim.options.friction])
+    if steady is None:
+        steady = sim.steady(speed_rpm, load_initial, log=log)
+    # the model once to find the DAE paths of every name; then the start with them free
+    from engine_model.engine.assembly import build_engine
+
+    probe = build_engine(sim.parameters, sim.options, mode="transient", speed_rpm=speed_rpm,
+                         fuel0=steady.fuel_per_cylinder_kg, rack0=0.5,
+                         load_fraction0=load_initial)
+    directions = {}
+    for n in names:
+        d = parameter_directions(probe, n)
+        if not d:
+            raise SensitivityError(f"parameter '{n}' is not used by the models of this run "
+                                   f"(friction = {sim.options.friction!r}, crankshaft = "
+                                   f"{sim.options.crankshaft!r})")
+        directions[n] = d
+    free = sorted({f"{p}.{pn}" for d in directions.values() for p, pn, _ in d})
+    start = prepare_transient(sim, speed_rpm=speed_rpm, load_initial=load_initial,
+                              steady=steady, free=free, log=log)
+    dae = start.dae
+    solver = sim.solver
+    local = np.linspace(0.0, start.period, solver.points_per_cycle)
+    F, xn, zn = build_integrator(dae, local, rtol=solver.rtol, atol=solver.atol,
+                                 max_num_steps=solver.max_steps_per_cycle,
+                                 compiled=solver.compiled,
+                                 options={**solver.integrator_options(), "fsens_err_con": True})
+    nx, npar, nd = len(dae.x_names), len(dae.p_names), len(names)
+    N = local.size - 1
+    # seeds of the DAE parameters: one column per name
+    Sp = np.zeros((npar, nd))
+    for j, n in enumerate(names):
+        for path, pn, w in directions[n]:
+            Sp[dae.p_names.index(f"{path}.{pn}"), j] += w
+    ix_phi, ix_w = dae.x_names.index("crank.phi"), dae.x_names.index("crank.w")
+    x0s = ca.MX.sym("x0", nx)
+    z0s = ca.MX.sym("z0", len(dae.z_names))
+    ps = ca.MX.sym("p", npar)
+    us = ca.MX.sym("u", len(dae.u_names), N)
+    sx = ca.MX.sym("sx", nx, nd)
+    out = F(x0=x0s, z0=z0s, p=ps, u=us)
+    xf = out["xf"]
+    y = ca.vertcat(ca.vec(xf[ix_phi, :]), xf[:, -1])
+    dy = ca.jtimes(y, ca.vertcat(x0s, ps), ca.vertcat(sx, ca.DM(Sp)))
+    chunk = ca.Function("chunk_sens", [x0s, z0s, ps, us, sx],
+                        [xf[ix_phi, :], xf[ix_w, :], xf[:, -1], out["zf"][:, -1], dy])
+    p_values = dae.p0()
+    x = dae.x0({k: v for k, v in start.x0.items() if k in dae.info}) / xn
+    z = dae.z0() / zn
+    S = np.zeros((nx, nd))  # held start: the initial state does not depend on the parameters
+    t_now = 0.0
+    ends = [(0.0, np.zeros(nd))]  # (t_k, dt_k/dp); t_0 = 0 at crank.phi = 0
+    k_next, n_chunks = 1, 0
+    while k_next <= cycles and n_chunks < 2 * cycles + 5:
+        n_chunks += 1
+        mid = t_now + 0.5 * (local[1:] + local[:-1])
+        u = input_segments(dae, {"load_fraction.value": [load_profile(tt) for tt in mid]}, N)
+        t0 = _time.perf_counter()
+        phi_s, w_s, x_end, z_end, dY = chunk(x, z, p_values, u, S)
+        phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
+        w = np.concatenate([[x[ix_w]], np.asarray(w_s).ravel()]) * xn[ix_w]
+        dY = np.asarray(dY)
+        dphi = np.vstack([S[ix_phi], dY[:N]]) * xn[ix_phi]  # (N + 1, nd) [rad / SI]
+        tt = t_now + local
+        for k, i, f in _crossings(tt, phi, k_next, cycles):
+            t_k = tt[i] + f * (tt[i + 1] - tt[i])
+            w_k = w[i] + f * (w[i + 1] - w[i])
+            s_k = dphi[i] + f * (dphi[i + 1] - dphi[i])
+            ends.append((t_k, -s_k / w_k))
+            k_next = k + 1
+        x = np.asarray(x_end).ravel()
+        z = np.asarray(z_end).ravel()
+        S = dY[N:]
+        t_now = tt[-1]
+        if log is not None:
+            log(f"sensitivities: chunk {n_chunks}, {k_next - 1}/{cycles} cycles, "
+                f"{float(np.mean(w)) / RPM:.1f} rpm, {_time.perf_counter() - t0:.1f} s")
+    if k_next <= cycles:
+        raise SensitivityError(f"the run reached only {k_next - 1} of {cycles} cycles")
+    times = np.array([e[0] for e in ends])
+    dtimes = np.array([e[1] for e in ends])
+    dt = np.diff(times)
+    speeds = 4 * math.pi / dt  # rad/s
+    dspeeds = -4 * math.pi * (dtimes[1:] - dtimes[:-1]) / dt[:, None] ** 2
+    kmin = int(np.argmin(speeds))
+    w_init = steady.speed_rpm * RPM
+    outputs = {"speed_min_rpm": speeds[kmin] / RPM, "speed_final_rpm": speeds[-1] / RPM,
+               "droop_max_rpm": (w_init - speeds[kmin]) / RPM,
+               "droop_final_rpm": (w_init - speeds[-1]) / RPM}
+    der = {"speed_min_rpm": dspeeds[kmin] / RPM, "speed_final_rpm": dspeeds[-1] / RPM,
+           "droop_max_rpm": -dspeeds[kmin] / RPM, "droop_final_rpm": -dspeeds[-1] / RPM}
+    params = {}
+    by_path = {c.path: c for c in probe.components()}
+    for n in names:
+        if n == "crankshaft.total_inertia":
+            val = sum(by_path[p].parameters[pn].value for p, pn, _ in directions[n])
+            unit = "kg m^2"
+        else:
+            p, pn, _ = directions[n][0]
+            par = by_path[p].parameters[pn]
+            val, unit = float(par.value), par.unit
+        params[n] = {"value": float(val), "unit": unit}
+    derivatives = {o: {n: float(der[o][j]) for j, n in enumerate(names)} for o in der}
+    return DroopSensitivities(outputs, derivatives, params, kmin + 1, cycles,
+                              _time.perf_counter() - started, "forward", initial,
+                              list(speeds / RPM), dspeeds / RPM, list(times[1:]),
+                              {"chunks": n_chunks})

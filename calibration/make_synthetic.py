@@ -14,8 +14,11 @@ SYNTHETIC, not measured.  Two steps:
    away from the package's defaults), plus Gaussian noise of the standard deviations
    written into the file (the defaults of :data:`engine_model.calibration.fit.DEFAULT_SD`;
    fixed seed).  The manifold states, speed and fuel are written as measured without noise
-   (they are the boundaries the evaluation holds).  Point ``s06`` also gets a pressure
-   trace (every 0.5 deg CA, noise 0.5 bar).
+   (they are the boundaries the evaluation holds).  Every point also gets a pressure
+   trace (every 0.5 deg CA, noise 0.5 bar; point ``s06``'s from the main stream, the others'
+   from a second one, seed + 1).  Without the traces the scalar quantities cannot separate
+   K' from the activation temperature (standard errors of their logarithms 30 and 4 at the
+   true values; with the twelve traces 2.3 and 0.28).
 
 The true values are in the file's comment lines and in ``synthetic_truth.json``.
 """
@@ -104,6 +107,7 @@ def main(argv=None):
     truth = {n: params.value(n) * f for n, f in TRUE_FACTORS.items()}
     bed = CylinderTestBed(params, list(truth))
     rng = np.random.default_rng(SEED)
+    rng_traces = np.random.default_rng(SEED + 1)
     rows = []
     for b in json.loads(bpath.read_text()):
         values = {"speed": b["speed_rpm"] * RPM, "fuel_per_cycle": b["fuel_per_cycle_mg"] * 1e-6,
@@ -121,17 +125,19 @@ def main(argv=None):
             s = default_sd(q, ev.outputs[q])
             sd[q] = s
             values[q] = ev.outputs[q] + s * rng.standard_normal()
-        trace = None
-        if b["point"] == TRACE_POINT:
-            trace = DATA / "traces" / f"synthetic_{TRACE_POINT}.csv"
-            trace.parent.mkdir(parents=True, exist_ok=True)
-            noise = DEFAULT_SD["pressure_trace"] * rng.standard_normal(len(ev.trace_angle))
-            with trace.open("w") as fh:
-                fh.write("# SYNTHETIC cylinder-pressure trace made by calibration/make_synthetic.py "
-                         "(cylinder test bed at the true constants, noise 0.5 bar)\n")
-                fh.write("crank_angle [deg],pressure [bar]\n")
-                for ang, p in zip(ev.trace_angle, ev.trace_pressure + noise):
-                    fh.write(f"{math.degrees(ang):.4f},{p / 1e5:.5f}\n")
+        # every point has its trace (an indicating system records one at every point); the
+        # other points' noise comes from a second stream, so that the scalar values and point
+        # s06's trace stay those of the first version of this set (s06's trace only)
+        trace = DATA / "traces" / f"synthetic_{b['point']}.csv"
+        trace.parent.mkdir(parents=True, exist_ok=True)
+        source = rng if b["point"] == TRACE_POINT else rng_traces
+        noise = DEFAULT_SD["pressure_trace"] * source.standard_normal(len(ev.trace_angle))
+        with trace.open("w") as fh:
+            fh.write("# SYNTHETIC cylinder-pressure trace made by calibration/make_synthetic.py "
+                     "(cylinder test bed at the true constants, noise 0.5 bar)\n")
+            fh.write("crank_angle [deg],pressure [bar]\n")
+            for ang, p in zip(ev.trace_angle, ev.trace_pressure + noise):
+                fh.write(f"{math.degrees(ang):.4f},{p / 1e5:.5f}\n")
         values = {q: _rounded(q, v) for q, v in values.items()}
         sd = {q: _rounded(q, v, sd=True) for q, v in sd.items()}
         rows.append(TestBedPoint(name=b["point"], values=values, sd=sd, trace=trace, row=0,

@@ -16,9 +16,10 @@ twelve pressure traces), refitted many times with fresh noise:
    deviation) against the mean of the standard errors the fits report for ln(value); the
    acceptance asks for their ratio within a factor 1.5.
 
-Starting at the truth is what makes 20 refits affordable (each converges in a few model
-evaluations, every point warm-started from its last periodic state); the start does not enter
-the comparison, which is between the optimum's scatter and the reported error.  Results go to
+Starting at the truth is what makes 20 refits affordable: the model at the truth is the same
+for every draw (evaluated once), each fit then converges in a few model evaluations with every
+point warm-started from its last periodic state; the start does not enter the comparison, which
+is between the optimum's scatter and the reported error.  Results go to
 ``--out`` (default benchmarks/calibration_noise.json) after every draw.
 """
 from __future__ import annotations
@@ -47,6 +48,32 @@ DATA = ROOT / "calibration" / "data"
 SCALARS = ("p_max", "p_max_angle", "imep", "fmep", "brake_torque", "air_flow")
 
 
+class CachedEvaluator:
+    """The evaluator, with every evaluation at the truth answered from the first one: the
+    model at the true constants does not depend on the draw (only the measured values do), so
+    each draw's first evaluation is free."""
+
+    def __init__(self, ev, truth):
+        self.ev, self.bed = ev, ev.bed
+        self.truth_key = self._key(truth)
+        self.cached = None
+
+    @staticmethod
+    def _key(values):
+        return tuple(sorted((n, float(f"{float(v):.12g}")) for n, v in values.items()))
+
+    @property
+    def evaluations(self):
+        return self.ev.evaluations
+
+    def __call__(self, points, values):
+        if self._key(values) == self.truth_key:
+            if self.cached is None:
+                self.cached = self.ev(points, values)
+            return self.cached
+        return self.ev(points, values)
+
+
 def log_covariance(J):
     """Standard errors of the log-constants and their correlation, as the fit reports them."""
     _, s, Vt = np.linalg.svd(J, full_matrices=False)
@@ -73,7 +100,8 @@ def main(argv=None):
     lo = np.array([math.log(params[n].bounds[0]) if params[n].bounds[0] > 0 else -np.inf
                    for n in names])
     hi = np.array([math.log(params[n].bounds[1]) for n in names])
-    ev = fitmod.Evaluator(params, names, workers=a.workers)
+    pool = fitmod.Evaluator(params, names, workers=a.workers)
+    ev = CachedEvaluator(pool, {n: math.exp(v) for n, v in zip(names, x_true)})
     result = {"draws": [], "names": names, "truth": truth, "points": len(data.points),
               "quantities": list(setup.quantities)}
     try:
@@ -131,7 +159,7 @@ def main(argv=None):
             print(f"draw {d + 1}/{a.draws}: objective {row['objective']:.2f} over {row['residuals']} "
                   f"residuals, {row['model_evaluations']} evaluations, {row['wall_s']:.0f} s", flush=True)
     finally:
-        ev.close()
+        pool.close()
     print(f"\n{'constant':28s} {'scatter ln':>11s} {'reported SE ln':>15s} {'ratio':>7s} "
           f"{'mean error ln':>14s}")
     for n, s in result["summary"].items():

@@ -123,6 +123,8 @@ class DroopSensitivities:
     speeds_rpm: list = field(default_factory=list)
     speed_derivatives: np.ndarray | None = None  # (cycles, parameters) [rpm / SI]
     cycle_end_times: list = field(default_factory=list)
+    #: d t_k / d parameter [s / SI], (cycles, parameters), t_k the end of cycle k
+    end_time_derivatives: np.ndarray | None = None
     stats: dict = field(default_factory=dict)
 
     def normalised(self, output, name):
@@ -269,4 +271,4 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     return DroopSensitivities(outputs, derivatives, params, kmin + 1, cycles,
                               _time.perf_counter() - started, "forward", initial,
                               list(speeds / RPM), dspeeds / RPM, list(times[1:]),
-                              {"chunks": n_chunks})
+                              dtimes[1:], {"chunks": n_chunks})

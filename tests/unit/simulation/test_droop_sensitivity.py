@@ -136,3 +136,51 @@ def test_derivatives_match_central_differences(params, friction, names, monkeypa
         fd = (speeds(pert(+1)) - speeds(pert(-1))) / (2 * h)
         np.testing.assert_allclose(res.speed_derivatives[:, j], fd, rtol=0.02,
                                    err_msg=f"d speed / d {n}")
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--params", "friction.no_such_constant"], "friction.no_such_constant"),
+    (["--initial", "resolved"], "--initial resolved"),
+])
+def test_sensitivity_command_refuses_bad_input(argv, message, capsys, tmp_path):
+    from engine_model.cli import main
+
+    code = main(["sensitivity", "scenarios/load_increase_10_75.toml", "--out",
+                 str(tmp_path / "s"), *argv])
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_sensitivity_table_and_files(tmp_path):
+    """The JSON/CSV/plot writers on a hand-made result (no integration)."""
+    import csv
+    import json
+
+    from engine_model.output import writers
+    from engine_model.simulation.droop_sensitivity import DroopSensitivities
+    from engine_model.studies.sensitivity_run import (
+        plot_tornado,
+        ranking,
+        sensitivity_table,
+        write_csv,
+    )
+
+    res = DroopSensitivities(
+        outputs={"droop_max_rpm": 40.0, "droop_final_rpm": 38.0},
+        derivatives={"droop_max_rpm": {"a": 2.0, "b": -0.5},
+                     "droop_final_rpm": {"a": 1.9, "b": -0.1}},
+        parameters={"a": {"value": 1.0, "unit": "1"}, "b": {"value": 15.6, "unit": "kg m^2"}},
+        min_cycle=3, cycles=10, wall_time_s=1.0)
+    table = sensitivity_table(res, "x.toml")
+    p = table["outputs"]["droop_final_rpm"]["parameters"]
+    assert p["a"]["normalised"] == pytest.approx(1.9 * 1.0 / 38.0)
+    assert p["b"]["normalised"] == pytest.approx(-0.1 * 15.6 / 38.0)
+    assert p["b"]["derivative_unit"] == "rpm/(kg m^2)"
+    assert [n for n, _ in ranking(table)] == ["a", "b"]
+    writers.write_json(table, tmp_path / "s.json")
+    assert json.loads((tmp_path / "s.json").read_text())["minimum_speed_cycle"] == 3
+    write_csv(table, tmp_path / "s.csv")
+    rows = list(csv.DictReader(open(tmp_path / "s.csv")))
+    assert len(rows) == 4 and {r["parameter"] for r in rows} == {"a", "b"}
+    plot_tornado(table, tmp_path / "t.png")
+    assert (tmp_path / "t.png").stat().st_size > 1000

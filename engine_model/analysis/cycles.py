@@ -191,9 +191,46 @@ def cycle_table(result, params=None):
         row["flags"] = "; ".join(flags)
         rows.append(row)
     add_bearing_columns(result, rows)
+    add_injection_columns(result, rows)
     add_friction_columns(result, rows)
     add_balance_columns(result, rows, params)
     return rows
+
+
+#: per-cylinder injection columns of the detailed fuel system: column stem -> key of the
+#: injection's row (engine_model.fuel.injection.Injection.row)
+INJECTION_COLUMNS = {"injection_start_deg": "injection_start_deg",
+                     "injection_duration_deg": "injection_duration_deg",
+                     "fuel_injected_mg": "fuel_injected_mg",
+                     "injection_pressure_max_bar": "injection_pressure_max_bar",
+                     "residual_pressure_bar": "residual_pressure_bar"}
+
+
+def add_injection_columns(result, rows):
+    """With ``fuel_system = "detailed"``: each cylinder's injection of each cycle, in
+    columns ``<stem>_cyl<n>`` (see :data:`INJECTION_COLUMNS`).
+
+    A cycle's injection of cylinder n is the one for its firing TDC in that cycle (cycle k
+    spans crank angles 4 pi (k-1) to 4 pi k); start and duration in deg from that
+    cylinder's firing TDC (the detailed rate's first rise above and first fall below 1 %
+    of its peak), the mass the system injected in its pump cycle (which the engine
+    burns), the peak nozzle-chamber pressure and the mean line pressure the pump cycle
+    ended with (the next injection's start).  Cylinder 1's injection of cycle 1 began
+    before the run, 13 deg before its TDC at the start: it is the settled system's at the
+    initial point.  A map run (``result.injections`` empty) has no such columns: its
+    start follows injection.timing and its duration is injection.duration, the same for
+    every cylinder.
+    """
+    injections = getattr(result, "injections", None) or []
+    if not injections:
+        return
+    by = {(r["cylinder"], r["cycle"]): r for r in injections}
+    cylinders = sorted({r["cylinder"] for r in injections})
+    for row in rows:
+        for c in cylinders:
+            r = by.get((c, row["cycle"]))
+            for stem, key in INJECTION_COLUMNS.items():
+                row[f"{stem}_cyl{c}"] = r[key] if r is not None else math.nan
 
 
 def twist_columns(trace, sel, ts):

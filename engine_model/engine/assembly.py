@@ -97,6 +97,11 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
     * ``connecting_rod``: the lumped two-mass rod or the rigid body (Appendix A);
       the bearing loads use the lumped rod either way (Eq. 5-9).
     * ``cylinders_active``: cylinders 1 .. n of the firing order are modelled.
+    * ``fuel_system``: ``"map"`` (the pump map, each injector sampling and holding the
+      rack's fuel at its injection) or ``"detailed"`` (transient mode: each injector's
+      mass, start and duration are parameters ``inj<c>.mass``, ``inj<c>.injection_start``,
+      ``inj<c>.injection_duration`` that the transient driver sets per injection from
+      that cylinder's pump-line-nozzle system; dyno mode keeps the fuel input).
     """
     options = ModelOptions() if options is None else options
     options.check_against(params)
@@ -192,7 +197,10 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
                                       nominal=1e-4))
         fuel_signal = cmd.out
 
-    # ---- cylinders
+    # ---- cylinders.  With the detailed fuel system (transient mode only: the steady state
+    # and the dyno stay on the map) each injector's mass and timing are parameters; the map
+    # pump stays in the model as a read-out of what the map would deliver at the rack.
+    detailed_fuel = mode == "transient" and options.fuel_system == "detailed"
     areas = wall_areas(P)
     timing = (v("injection.timing.speed"), v("injection.timing.start"))
     fric = model.add(MeanFmepFriction(
@@ -215,8 +223,14 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
                                  T0=T_in0 + 30.0, connecting_rod=connecting_rod))
         iv = model.add(Valve(f"iv{c}", gas, "inlet", offset=off, params=P))
         ev = model.add(Valve(f"ev{c}", gas, "exhaust", offset=off, params=P))
-        inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, use_input=True, params=P,
-                                 timing=timing))
+        if detailed_fuel:
+            # mass, start and duration are parameters the driver sets per injection from the
+            # cylinder's pump-line-nozzle system (free symbols of the DAE, see
+            # simulation.transient and fuel.injection.InjectionSystems)
+            inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, params=P))
+        else:
+            inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, use_input=True,
+                                     params=P, timing=timing))
         for comp_ in (cyl, iv, ev, inj):
             model.connect(throw_of[c], comp_.crank)
         model.connect(inlet.gas[k + 1], iv.port_a)
@@ -225,7 +239,8 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
         model.connect(ev.port_b, cyl.exhaust)
         model.connect(iv.jet, cyl.jet_intake)
         model.connect(ev.jet, cyl.jet_exhaust)
-        model.connect(fuel_signal, inj.mass_cmd)
+        if not detailed_fuel:
+            model.connect(fuel_signal, inj.mass_cmd)
         model.connect(inj.fuel, cyl.fuel)
         model.connect(cyl.pressure, fric.pressure[k])
         if friction == "detailed":

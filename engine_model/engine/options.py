@@ -37,7 +37,9 @@ MEANING = {
     "crankshaft": "crankshaft: rigid (total inertia), two_mass (Eq. 27a/b) or chain "
                   "(a throw per cylinder)",
     "connecting_rod": "connecting rod: lumped two-mass rod or rigid body (Appendix A)",
-    "fuel_system": "fuel system: the pump's delivery map",
+    "fuel_system": "fuel system: the pump's delivery map, or the detailed pump-line-nozzle "
+                   "system of each cylinder integrated per injection (transient only; the "
+                   "steady state stays on the map)",
     "cylinders_active": "cylinders modelled and firing, 1 .. engine.cylinders "
                         "(1: the paper's single-cylinder version)",
 }

@@ -6,14 +6,14 @@
 * :mod:`.jerk_pump`, :mod:`.delivery_valve`, :mod:`.pipe`, :mod:`.fuel_volume`,
   :mod:`.injector_nozzle`, :mod:`.pump_line_nozzle` -- the detailed system's components;
 * :mod:`.injection` -- :func:`~.injection.simulate_injection`: the system on its own,
-  cycle by cycle, with the figures of each injection.
+  cycle by cycle, with the figures of each injection, and
+  :class:`~.injection.InjectionSystems`, one system per cylinder integrated per injection
+  beside the engine (``fuel_system = "detailed"``).
 """
 
 #: fuel systems an engine can use (``ModelOptions.fuel_system``): the pump's steady delivery
-#: map (rack, speed -> fuel per cycle)
-FUEL_SYSTEMS = ("map",)
+#: map (rack, speed -> fuel per cycle), or the pump-line-nozzle system of each cylinder
+#: integrated per injection beside the engine (:class:`.injection.InjectionSystems`)
+FUEL_SYSTEMS = ("map", "detailed")
 #: fuel systems named by the paper that are not built yet, with the reason given to the user
-FUEL_SYSTEMS_NOT_BUILT = {"detailed": "the pump-line-nozzle model (paper section 'Fuel pump "
-                                      "operation') is built and runs on its own "
-                                      "(engine_model.fuel.injection.simulate_injection) but "
-                                      "is not coupled to the engine yet; use 'map'"}
+FUEL_SYSTEMS_NOT_BUILT = {}

@@ -1,5 +1,5 @@
-"""The pump-line-nozzle system on its own: one or several pump cycles with IDAS, and the
-figures of each injection.
+"""The pump-line-nozzle system on its own (one or several pump cycles with IDAS, and the
+figures of each injection), and per injection beside the engine (:class:`InjectionSystems`).
 
 :func:`simulate_injection` flattens an :class:`~.pump_line_nozzle.InjectionTestBench`
 (:mod:`engine_model.core.flatten`), integrates it cycle by cycle with a
@@ -8,6 +8,12 @@ cycle to the next, so the residual line pressure (and the valve's and needle's
 positions) left by one injection is where the next starts: the pump's own transient
 (paper section "Fuel pump operation").  Each cycle spans 720 deg CA from 20 deg before
 the plunger starts rising; rack and speed may change from cycle to cycle.
+
+:class:`InjectionSystems` is the coupling to the engine (``fuel_system = "detailed"``):
+one such system per cylinder, each integrated as its own IDAS problem for one injection
+at a time, from the state its previous injection left, at the rack and speed the engine
+driver hands it (benchmarks/fuel_system_coupling.py: inside the engine DAE the lines
+made the engine 27 times slower; beside it they cost about 2 times an engine cycle).
 """
 from __future__ import annotations
 
@@ -60,6 +66,10 @@ class Injection:
     stored_change: float  # change of the compression mass stored in the volumes [kg]
     balance_error: float  # (displaced - injected - spilled - stored) / injected
     wall_time: float      # IDAS wall time of the cycle [s]
+    # mean pipe pressure at the start of the cycle: the previous cycle's residual [Pa]
+    initial_pressure: float = math.nan
+    # mass-weighted mean angle of the injection rate (rad from firing TDC)
+    centroid: float = math.nan
 
     @property
     def duration(self):
@@ -75,6 +85,8 @@ class Injection:
                 "injection_last_end_deg": self.last_end / DEG,
                 "injection_pressure_max_bar": self.peak_pressure / 1e5,
                 "residual_pressure_bar": self.residual_pressure / 1e5,
+                "initial_pressure_bar": self.initial_pressure / 1e5,
+                "injection_centroid_deg": self.centroid / DEG,
                 "balance_error": self.balance_error, "wall_time_s": self.wall_time}
 
 
@@ -194,6 +206,142 @@ def _figures(res, theta, k_top, cycle, rack, w, n_cells, params):
     d_k, s_k, i_k, e_k = D[k] - D[0], S[k] - S[0], inj[k] - inj[0], E[k] - E[0]
     error = (d_k - i_k - s_k - e_k) / i_k if i_k > 0 else math.nan
     residual = float(np.mean([res[f"fuel.pipe.p[{i}]"][-1] for i in range(n_cells)]))
+    initial = float(np.mean([res[f"fuel.pipe.p[{i}]"][0] for i in range(n_cells)]))
+    centroid = (float(np.trapezoid(theta * rate, theta) / np.trapezoid(rate, theta))
+                if peak > 0.0 else math.nan)
     return Injection(cycle, float(rack), w, start, end, mass, secondary, last_end,
                      float(res["fuel.nozzle_chamber.p"].max()), residual, float(d_k),
-                     float(s_k), float(e_k), float(error), res.wall_time)
+                     float(s_k), float(e_k), float(error), res.wall_time, initial, centroid)
+
+
+class InjectionSystems:
+    """One pump-line-nozzle system per cylinder, each integrated per injection beside the
+    engine (the coupling of ``fuel_system = "detailed"``, paper section "Fuel pump
+    operation").
+
+    :meth:`inject` integrates cylinder ``c``'s system over one pump cycle (720 deg CA from
+    :data:`LEAD` before its plunger starts rising, i.e. from
+    ``cam.rise_start - LEAD`` = -81.5 deg before that cylinder's firing TDC with the
+    packaged file) at the rack and crank speed given, from the whole state its previous
+    injection left (line pressures and densities of every pipe cell, delivery valve and
+    needle positions): the residual pressure of one injection is the start of the next.
+    Rack and speed are held over the pump cycle (the rack turns the plunger's helix; what
+    it does after spill cannot change this injection).
+
+    All systems share one flattened DAE; an IDAS integrator is built per speed, its time
+    grid being the 720 deg at that speed, with the speed rounded to ``speed_step_rpm``
+    (default 0.5 rpm: a change of delivery below 0.01 %, measured slope about 1.7 % per
+    100 rpm) so that the integrators of a transient are reused rather than rebuilt (about
+    0.2 s each) at every injection.  ``p_cyl``, the gas pressure the nozzle injects into,
+    stays the parameter ``fuel_pump.detailed.nozzle.cylinder_pressure`` (60 bar): the
+    cylinder's own pressure is not fed back to the nozzle.
+    """
+
+    def __init__(self, params, cylinders, *, p_line=5e6, points_per_deg=2, rtol=1e-6,
+                 atol=1e-8, cells=None, compiled="auto", speed_step_rpm=0.5, max_sims=64):
+        self.params = params
+        self.cylinders = list(cylinders)
+        self.phi_start = detailed(params, "cam.rise_start") - LEAD
+        beta = detailed(params, "cam.rise_duration")
+        started = time.perf_counter()
+        bench = InjectionTestBench(params, phi0=self.phi_start, p_line=p_line, cells=cells)
+        self.n_cells = bench.fuel.pipe.n
+        self.dae = flatten(bench)
+        self.angle = np.linspace(0.0, 4.0 * math.pi, int(720 * points_per_deg) + 1)
+        self.theta = self.phi_start + self.angle
+        self.k_top = int(np.searchsorted(self.angle, LEAD + beta))
+        names = self.dae.select(TRACE)
+        self.names = names + [nm for nm in self.dae.x_names if nm not in names]
+        self.rtol, self.atol, self.compiled = rtol, atol, compiled
+        self.speed_step = speed_step_rpm * RPM
+        self.max_sims = max_sims
+        self._sims = {}
+        x0 = self.dae.x0()
+        #: the state each cylinder's system is in (the phase of the start of its next cycle)
+        self.state = {c: x0.copy() for c in self.cylinders}
+        #: every injection computed, by cylinder, in order
+        self.history = {c: [] for c in self.cylinders}
+        self.last_trace = {}
+        self.build_time = time.perf_counter() - started
+        self.wall_time = 0.0  # IDAS wall time of every injection so far [s]
+        self.total_time = 0.0  # with integrator set-up and figures [s]
+
+    def _simulator(self, w):
+        key = int(round(w / self.speed_step))
+        sim = self._sims.pop(key, None)
+        if sim is None:
+            if len(self._sims) >= self.max_sims:
+                self._sims.pop(next(iter(self._sims)))  # the least recently used
+            sim = Simulator(self.dae, self.angle / (key * self.speed_step), outputs=self.names,
+                            rtol=self.rtol, atol=self.atol, compiled=self.compiled)
+        self._sims[key] = sim
+        return sim, key * self.speed_step
+
+    def run_cycle(self, x, rack, speed):
+        """One pump cycle from state ``x`` at ``rack`` and crank speed ``speed`` [rad/s];
+        returns (Injection, final state, trace); the state of no cylinder changes."""
+        if not (math.isfinite(rack) and math.isfinite(speed) and speed > 0.0):
+            raise ValueError(f"fuel system: rack = {rack!r}, speed = {speed!r} rad/s: need a "
+                             "finite rack and a positive speed")
+        started = time.perf_counter()
+        sim, w = self._simulator(speed)
+        res = sim.run(x0=x, u={"drive.speed": w, "rack.value": float(rack)})
+        x_end = np.array([res[nm][-1] for nm in self.dae.x_names])
+        # the crank angle of the drive restarts at the cycle's phase (a bench state like the others)
+        x_end[self.dae.x_names.index("drive.phi")] = self.phi_start
+        inj = _figures(res, self.theta, self.k_top, 0, rack, w, self.n_cells, self.params)
+        self.wall_time += res.wall_time
+        self.total_time += time.perf_counter() - started
+        return inj, x_end, res
+
+    def inject(self, cylinder, rack, speed, cycle=0):
+        """Cylinder ``cylinder``'s next injection at ``rack`` and ``speed`` [rad/s]; its
+        system's state carries on to the next.  Returns the :class:`Injection`."""
+        inj, x, res = self.run_cycle(self.state[cylinder], rack, speed)
+        inj.cycle = cycle
+        self.state[cylinder] = x
+        self.history[cylinder].append(inj)
+        self.last_trace[cylinder] = res
+        return inj
+
+    def warm_up(self, rack, speed, cycles=8):
+        """Run one system ``cycles`` pump cycles at fixed ``rack`` and ``speed`` and give
+        every cylinder that state (the steady state's periodic line); returns the last
+        :class:`Injection`."""
+        x = self.state[self.cylinders[0]]
+        inj = None
+        for _ in range(cycles):
+            inj, x, _ = self.run_cycle(x, rack, speed)
+        for c in self.cylinders:
+            self.state[c] = x.copy()
+        return inj
+
+    def rack_for_mass(self, mass, speed, rack_guess, *, tol=1e-3, settle=3, max_iter=8):
+        """The rack at which the system, in its periodic state at ``speed``, injects
+        ``mass`` [kg] per cycle (within ``tol`` relative), by secant iteration; every
+        evaluation runs ``settle`` cycles on from the previous one, so the line's state
+        settles along with the rack.  Leaves every cylinder in the final state; returns
+        (rack, last Injection)."""
+        x = self.state[self.cylinders[0]]
+        r, prev = float(rack_guess), None
+        slope = 200e-6  # kg per unit rack: the fuelling curve's slope (benchmarks/README.md)
+        inj = None
+        for _ in range(max_iter):
+            for _ in range(settle):
+                inj, x, _ = self.run_cycle(x, r, speed)
+            err = inj.mass - mass
+            if abs(err) <= tol * mass:
+                break
+            if prev is not None and abs(r - prev[0]) > 1e-6:
+                s = (inj.mass - prev[1]) / (r - prev[0])
+                if s > 0.2 * slope:
+                    slope = s
+            prev = (r, inj.mass)
+            r = float(min(1.2, max(0.0, r - err / slope)))
+        else:
+            raise RuntimeError(f"fuel system: no rack found for {mass * 1e6:.2f} mg at "
+                               f"{speed / RPM:.1f} rpm within {max_iter} iterations "
+                               f"(last: rack {r:.4f} gave {inj.mass * 1e6:.2f} mg)")
+        for c in self.cylinders:
+            self.state[c] = x.copy()
+        return r, inj

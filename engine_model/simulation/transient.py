@@ -28,9 +28,12 @@ from engine_model.core.flatten import flatten
 from engine_model.core.simulate import IntegrationError, Simulator
 from engine_model.crank import kinematics as kin
 from engine_model.crank.crankshaft import initial_state as crankshaft_initial_state
-from engine_model.engine.assembly import build_engine, cylinder_names, cylinder_numbers
+from engine_model.engine.assembly import (build_engine, cylinder_names, cylinder_numbers,
+                                          firing_offsets)
 from engine_model.engine.trace_sets import LEVELS, add_balance_outputs, trace_outputs
 from engine_model.fuel.fuel_pump import rack_for_fuel
+from engine_model.simulation.fuel_coupling import (PIECES_PER_CYCLE, DetailedFuelling,
+                                                   injector_parameters)
 
 #: pieces a failed cycle chunk is retried in (720 output intervals: 60 per piece)
 RETRY_PIECES = 12
@@ -158,6 +161,8 @@ class TransientStart:
     speed_rpm: float
     load_initial: float
     cylinders: list
+    #: the detailed fuel system's coupling (``fuel_system = "detailed"``), else None
+    fuelling: DetailedFuelling | None = None
 
     @property
     def period(self):
@@ -184,6 +189,9 @@ def transient_model(sim, *, speed_rpm, load_initial, fuel0=6e-5, rack0=0.3, free
     # with the constants it meets, it rounds differently, and IDAS's step control turns that
     # round-off into differences at the level of its tolerance)
     symbol = [GOVERNOR_SETTING] if compiles(sim.solver.compiled) else []
+    if sim.options.fuel_system == "detailed":
+        # the injectors' mass and timing, set per injection by the driver (fuel_coupling)
+        symbol += injector_parameters([n for n in model.children if n.startswith("cyl")])
     dae = flatten(model, free=symbol + [n for n in free if n not in symbol])
     return model, dae
 
@@ -223,6 +231,21 @@ def prepare_transient(sim, *, speed_rpm, load_initial, steady=None, free=(), log
     w0 = speed_rpm * RPM
     rack0 = rack_for_fuel(steady.fuel_per_cylinder_kg, w0, v("fuel_pump.map.rack")[0],
                           v("fuel_pump.map.fuel")[-1], v("fuel_pump.reference_speed"))
+    fuelling = None
+    if options.fuel_system == "detailed":
+        # the steady state is the map's: the detailed systems, settled at the initial speed,
+        # take the rack that injects the steady fuel, and the governor starts there
+        n_cyl = options.cylinders_active
+        order = list(v("engine.firing_order"))
+        offsets = firing_offsets(order, int(v("engine.strokes")))
+        cyls = sorted(order[:n_cyl])
+        fuelling = DetailedFuelling(params, {c: offsets[c] for c in cyls},
+                                    {"droop": v("governor.droop"),
+                                     "f_n": v("governor.natural_frequency"),
+                                     "zeta": v("governor.damping_ratio"),
+                                     "stop": v("governor.full_load_stop")},
+                                    compiled=sim.solver.compiled)
+        rack0 = fuelling.start(rack0, w0, steady.fuel_per_cylinder_kg, log=log)
     model, dae = transient_model(sim, speed_rpm=speed_rpm, load_initial=load_initial,
                                  fuel0=steady.fuel_per_cylinder_kg, rack0=rack0, free=free)
     x = {k: val for k, val in steady.x0.items() if k in dae.info and dae.info[k].kind == "state"}
@@ -233,7 +256,10 @@ def prepare_transient(sim, *, speed_rpm, load_initial, steady=None, free=(), log
                                       tau0, w0 + steady.start_speed_offset))
     x["governor.s"] = 1.0 - rack0
     x["governor.s_dot"] = 0.0
-    return TransientStart(model, dae, x, rack0, steady, speed_rpm, load_initial, cyl_names)
+    if fuelling is not None:
+        fuelling.governor["w_idle"] = float(model.children["governor"].parameters["w_idle"].value)
+    return TransientStart(model, dae, x, rack0, steady, speed_rpm, load_initial, cyl_names,
+                          fuelling)
 
 
 @dataclass
@@ -264,6 +290,11 @@ class TransientResult:
     #: IDAS's counters summed over the run (steps, residual and Jacobian evaluations,
     #: failures, calls; see engine_model.core.simulate.STAT_KEYS) and the seconds spent in it
     solver_stats: dict = field(default_factory=dict)
+    #: with ``fuel_system = "detailed"``: every injection of every cylinder (dicts: cylinder,
+    #: cycle of its firing TDC, the figures of fuel.injection.Injection.row), else empty
+    injections: list = field(default_factory=list)
+    #: the detailed fuel system's own figures: wall time, rack prediction error, warm-up
+    fuel_system: dict = field(default_factory=dict)
 
 
 def _progress(k, n, cycle_row, started, stream=sys.stderr):
@@ -320,7 +351,22 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     n_cylinders = len(cyl_names)
     swept = n_cylinders * kin.swept_volume(v("geometry.bore"), v("geometry.crank_radius"))
     local = np.linspace(0.0, start.period, solver.points_per_cycle)
-    integ = Simulator(dae, local, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
+    fuelling = start.fuelling
+    n_int = local.size - 1
+    if fuelling is None:
+        piece, n_pieces = local, 1
+    else:
+        # the detailed fuel system: each chunk in six pieces, the injections due served at
+        # each boundary (simulation.fuel_coupling); a failed piece is retried in pieces
+        if n_int % (PIECES_PER_CYCLE * RETRY_PIECES):
+            raise ValueError(f"solver setting output_step_deg = {solver.output_step_deg!r} deg: "
+                             f"with fuel_system = 'detailed' a cycle's {n_int} output steps "
+                             f"must divide into {PIECES_PER_CYCLE} pieces of a multiple of "
+                             f"{RETRY_PIECES} steps (e.g. 1 or 0.5 deg)")
+        n_pieces = PIECES_PER_CYCLE
+        piece = local[:n_int // n_pieces + 1]
+    step = (piece.size - 1)
+    integ = Simulator(dae, piece, outputs=sim_outputs, rtol=solver.rtol, atol=solver.atol,
                       max_num_steps=solver.max_steps_per_cycle,
                       compiled=solver.compiled, options=solver.integrator_options())
     retry_totals = {}
@@ -330,35 +376,58 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     # instead of the model's start values (measured, 10 cycles at rtol 3e-6: about 300 fewer
     # residual evaluations per chunk, 9 %, the cost of one 10-cycle call; steps unchanged)
     z = None
+    w_piece = w0  # mean crank speed of the last piece (the pump speed of the next injections)
+    phi_end = 4 * math.pi * cycles - 1e-9
     # chunks last one cycle at the initial speed; run until the crank has turned through the
     # requested number of whole cycles (a drooping engine needs a chunk or two more)
     k = 0
-    while float(x.get("crank.phi", 0.0)) < 4 * math.pi * cycles - 1e-9 and k < 2 * cycles + 5:
+    while float(x.get("crank.phi", 0.0)) < phi_end and k < 2 * cycles + 5:
         k += 1
         grid = t_now + local
         mid = 0.5 * (grid[1:] + grid[:-1])
-        u = {"load_fraction.value": np.array([load_profile(tt) for tt in mid])}
-        try:
-            res = integ.run(x0=x, z0=z, u=u, p=p_values, t_offset=t_now)
-            integ_wall += res.wall_time
-        except IntegrationError as err:
-            if log is not None:
-                log(f"IDAS failed in chunk {k} ({idas_message(err)}); retrying it in "
-                    f"{RETRY_PIECES} pieces")
-            res, failure = _retry_in_pieces(dae, local, sim_outputs, x, u, p_values, t_now,
-                                            solver.rtol, solver.atol, solver.max_steps_per_cycle,
-                                            err, options=solver.integrator_options(),
-                                            compiled=solver.compiled, totals=retry_totals,
-                                            z=z)
-            if failure is not None:
-                if res is not None:  # the pieces that got through
-                    _append_chunk(chunks, outs, res)
-                reason, complete = failure["reason"], False
+        u_cycle = {"load_fraction.value": np.array([load_profile(tt) for tt in mid])}
+        parts = []
+        for j in range(n_pieces):
+            if j and float(x["crank.phi"]) >= phi_end:
                 break
+            u = {key: val[j * step:(j + 1) * step] for key, val in u_cycle.items()}
+            t_piece = t_now + local[j * step]
+            p_run = p_values
+            if fuelling is not None:
+                fuelling.serve(float(x["crank.phi"]), w_piece, x, w_piece * piece[-1])
+                p_run = {**(p_values or {}), **fuelling.p}
+            try:
+                res = integ.run(x0=x, z0=z, u=u, p=p_run, t_offset=t_piece)
+                integ_wall += res.wall_time
+            except IntegrationError as err:
+                if log is not None:
+                    log(f"IDAS failed in chunk {k} ({idas_message(err)}); retrying it in "
+                        f"{RETRY_PIECES} pieces")
+                res, failure = _retry_in_pieces(dae, piece, sim_outputs, x, u, p_run, t_piece,
+                                                solver.rtol, solver.atol,
+                                                solver.max_steps_per_cycle, err,
+                                                options=solver.integrator_options(),
+                                                compiled=solver.compiled, totals=retry_totals,
+                                                z=z)
+                if failure is not None:
+                    if res is not None:  # the pieces that got through
+                        parts.append(res)
+                    break
+            parts.append(res)
+            if fuelling is not None:
+                fuelling.check_samples(res["crank.phi"], res["governor.rack"])
+                w_piece = float((res["crank.phi"][-1] - res["crank.phi"][0])
+                                / (res.t[-1] - res.t[0]))
+            x = {n: float(res[n][-1]) for n in dae.x_names}
+            z = _algebraic_end(dae, res) if solver.carry_algebraic else None
+        res = parts[0] if len(parts) == 1 else (_Pieces(parts) if parts else None)
+        if failure is not None:
+            if res is not None:
+                _append_chunk(chunks, outs, res)
+            reason, complete = failure["reason"], False
+            break
+        t_now = float(res.t[-1])
         _append_chunk(chunks, outs, res)
-        x = {n: float(res[n][-1]) for n in dae.x_names}
-        z = _algebraic_end(dae, res) if solver.carry_algebraic else None
-        t_now = grid[-1]
         w_now = float(res["crank.w"][-1])
         row = {"cycle": k, "speed_rpm": float(np.mean(res["crank.w"])) / RPM,
                "rack": float(np.mean(res["governor.rack"])),
@@ -391,6 +460,20 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
     for key, val in retry_totals.items():
         stats[key] = stats.get(key, 0) + val
     stats["integration_wall_s"] = integ_wall
+    injections, fuel_stats = [], {}
+    if fuelling is not None:
+        injections = fuelling.table()
+        errs = fuelling.rack_errors
+        fs = fuelling.systems
+        fuel_stats = {"injections": len(injections), "idas_wall_s": fs.wall_time,
+                      "wall_s": fs.total_time, "build_s": fs.build_time,
+                      "integrators_built": len(fs._sims),
+                      "rack_prediction_error_max": float(np.max(np.abs(errs))) if errs.size
+                      else math.nan,
+                      "rack_prediction_error_rms": float(np.sqrt(np.mean(errs ** 2)))
+                      if errs.size else math.nan,
+                      "initial": fuelling.initial.row()}
     return TransientResult(trace, units, complete, reason, start.steady, dae, cyl_names, swept,
                            _time.perf_counter() - started, x, None, failure, start,
-                           trace_level=level, parameters=params, solver_stats=stats)
+                           trace_level=level, parameters=params, solver_stats=stats,
+                           injections=injections, fuel_system=fuel_stats)

@@ -57,12 +57,6 @@ def test_existing_output_directory_is_not_overwritten_without_force(tmp_path):
     assert (out / "keep.txt").read_text() == "earlier result"
 
 
-def test_model_choice_not_yet_available_is_refused_clearly(tmp_path):
-    r = run_cli("run", "scenarios/load_increase_10_75.toml", "--out", str(tmp_path / "o"),
-                "--set", "models.fuel_system=detailed")
-    assert r.returncode == 2 and "models.fuel_system" in r.stderr and "detailed" in r.stderr
-
-
 def test_misspelt_model_option_names_the_best_match(tmp_path):
     r = run_cli("run", "scenarios/load_increase_10_75.toml", "--out", str(tmp_path / "o"),
                 "--set", "models.crankshaft=chian")

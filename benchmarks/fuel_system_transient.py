@@ -2,6 +2,9 @@
 
     cd <checkout> && .venv/bin/python benchmarks/fuel_system_transient.py [--cycles 25] [--out DIR]
 
+``--segments N`` sets fuel_pump.detailed.coupling.rate_segments (the parts of the rate the
+engine receives; 1: one trapezoid); ``--cycles 0`` runs only part 2.
+
 1. The 10-75 % load increase (scenarios/load_increase_10_75.toml, 1180 rpm) over ``--cycles``
    cycles (default 25, not the scenario's 120: the detailed run costs about 6 s a cycle on the
    shared 2-core machine) with ``fuel_system = "map"`` and ``"detailed"``, from the same steady
@@ -37,9 +40,12 @@ STEMS = ("injection_start_deg", "injection_duration_deg", "fuel_injected_mg",
          "injection_pressure_max_bar", "residual_pressure_bar")
 
 
+SETS = []  # extra --set changes (e.g. the rate's parts), from the command line
+
+
 def simulation(fuel_system, cycles):
     sc = apply_sets(load_scenario(SCENARIO), [f"models.fuel_system={fuel_system}",
-                                              f"run.cycles={cycles}"])
+                                              f"run.cycles={max(cycles, 1)}"] + SETS)
     return sc, Simulation.from_scenario(sc, SolverSettings())
 
 
@@ -79,12 +85,27 @@ def main():
     ap.add_argument("--hold", type=int, default=3)
     ap.add_argument("--loads", default="0.4,0.75,1.0")
     ap.add_argument("--out", default=str(HERE / "fuel_system_out"))
+    ap.add_argument("--segments", type=int, default=None,
+                    help="fuel_pump.detailed.coupling.rate_segments (default: the file's)")
     args = ap.parse_args()
+    if args.segments is not None:
+        SETS.append(f"fuel_pump.detailed.coupling.rate_segments={args.segments}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    report = {"cycles": args.cycles, "scenario": SCENARIO.name}
+    report = {"cycles": args.cycles, "scenario": SCENARIO.name, "sets": SETS}
 
     sc, sim_map = simulation("map", args.cycles)
+    report["rate_segments"] = int(sim_map.parameters.value(
+        "fuel_pump.detailed.coupling.rate_segments"))
+    if args.cycles > 0:
+        transient_part(args, sc, sim_map, report, out)
+    peak_part(args, sc, sim_map, report)
+    name = "fuel_system_transient.json" if args.cycles > 0 else "fuel_system_peaks.json"
+    (out / name).write_text(json.dumps(report, indent=1, default=float))
+    print(f"wrote {out / name}")
+
+
+def transient_part(args, sc, sim_map, report, out):
     steady = sim_map.steady(sc.run.initial_speed_rpm, sc.run.initial_load_fraction)
     runs = {}
     for fs in ("map", "detailed"):
@@ -136,7 +157,9 @@ def main():
         w.writerows(runs["detailed"].injections)
     print(f"fuel system: {res.fuel_system}")
 
-    # ---- peak-pressure angle at constant loads
+
+def peak_part(args, sc, sim_map, report):
+    """The peak-pressure angle at constant loads."""
     report["peak_pressure_angle"] = {}
     for load in [float(x) for x in args.loads.split(",")]:
         entry = {}
@@ -170,8 +193,6 @@ def main():
                 entry[fs] = {"error": str(err).splitlines()[-1] if str(err) else repr(err)}
                 print(f"load {load:g} {fs}: failed: {entry[fs]['error']}")
         report["peak_pressure_angle"][f"{load:g}"] = entry
-    (out / "fuel_system_transient.json").write_text(json.dumps(report, indent=1, default=float))
-    print(f"wrote {out / 'fuel_system_transient.json'}")
 
 
 if __name__ == "__main__":

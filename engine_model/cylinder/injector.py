@@ -51,12 +51,22 @@ class Injector(Component):
     With ``timing`` = (speeds [rad/s], starts [rad]) the start of injection
     follows the straight line fitted through that table (dynamic timing
     advancing with speed); the duration stays a parameter.
+
+    With ``segments`` = N (the detailed fuel system, ``fuel_system = "detailed"``) the rate
+    is N smooth trapezoids side by side, the k-th over the k-th of N equal parts of
+    ``injection_duration`` from ``injection_start``, with the parameter ``mass_<k>`` [kg]:
+    a staircase (smoothed by the flanks) following the detailed system's rate shape; each
+    part integrates exactly to its mass, the cycle's fuel is their sum.
     """
 
     def __init__(self, name, mass=1.4e-4, offset=0.0, use_input=False, params=None,
-                 dp=None, timing=None, tau_track=2e-3):
+                 dp=None, timing=None, tau_track=2e-3, segments=0):
         super().__init__(name)
         self.use_input = use_input
+        self.segments = int(segments)
+        if self.segments and (use_input or timing is not None):
+            raise ValueError(f"injector {name}: segments = {segments} sets mass and timing as "
+                             "parameters; use_input and timing cannot be given with it")
         self.p = declare(self, params, ["injection.start", "injection.duration",
                                         "injection.flank_width", "injection.gate_width",
                                         "injection.reset_width", "injection.delta_p_ref"])
@@ -82,6 +92,11 @@ class Injector(Component):
                            "tracking time constant of the sample-and-hold", "D", "numerical")
             self.state("m_held", mass, "kg", nominal=1e-4, meaning="fuel command held for "
                        "this cylinder's injection")
+        elif self.segments:
+            for k in range(self.segments):
+                self.parameter(f"mass_{k}", mass / self.segments, "kg", (0.0, 1e-3),
+                               f"fuel injected in part {k + 1} of {self.segments} of the "
+                               "injection", "D", "detailed fuel system, per injection")
         else:
             self.parameter("mass", mass, "kg", (0.0, 1e-3), "fuel injected per cycle", "D",
                            "operating point")
@@ -100,13 +115,25 @@ class Injector(Component):
             window = valve_lift(phi, start - margin, start + dur + margin, 1.0)
             eq.der(s.m_held, (1.0 - window) * (s.mass_cmd.value - s.m_held) / s.tau_track)
             mass = s.m_held
+        elif self.segments:
+            part = dur / self.segments
+            masses = [getattr(s, f"mass_{k}") for k in range(self.segments)]
+            mass = sum(masses[1:], masses[0])
+            rate_per_rad = sum(combustion.injection_rate(phi, m, start + k * part, part, flank,
+                                                         g("injection.gate_width"))
+                               for k, m in enumerate(masses))
+            injected = sum(combustion.injected_mass(phi, m, start + k * part, part, flank,
+                                                    g("injection.reset_width"))
+                           for k, m in enumerate(masses))
         else:
             mass = s.mass
-        rate_per_rad = combustion.injection_rate(phi, mass, start, dur, flank,
-                                                 g("injection.gate_width"))
+        if not self.segments:
+            rate_per_rad = combustion.injection_rate(phi, mass, start, dur, flank,
+                                                     g("injection.gate_width"))
+            injected = combustion.injected_mass(phi, mass, start, dur, flank,
+                                                g("injection.reset_width"))
         eq.define(s.fuel.rate, s.crank.w * rate_per_rad)
-        eq.define(s.fuel.injected, combustion.injected_mass(phi, mass, start, dur, flank,
-                                                            g("injection.reset_width")))
+        eq.define(s.fuel.injected, injected)
         eq.define(s.fuel.mass, mass)
         eq.define(s.fuel.dp, g("injection.delta_p_ref"))
         eq.define(s.crank.tau, 0.0)

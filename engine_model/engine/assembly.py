@@ -99,7 +99,8 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
     * ``cylinders_active``: cylinders 1 .. n of the firing order are modelled.
     * ``fuel_system``: ``"map"`` (the pump map, each injector sampling and holding the
       rack's fuel at its injection) or ``"detailed"`` (transient mode: each injector's
-      mass, start and duration are parameters ``inj<c>.mass``, ``inj<c>.injection_start``,
+      rate is ``fuel_pump.detailed.coupling.rate_segments`` smooth trapezoids side by side,
+      with parameters ``inj<c>.mass_<k>``, ``inj<c>.injection_start``,
       ``inj<c>.injection_duration`` that the transient driver sets per injection from
       that cylinder's pump-line-nozzle system; dyno mode keeps the fuel input).
     """
@@ -201,6 +202,7 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
     # and the dyno stay on the map) each injector's mass and timing are parameters; the map
     # pump stays in the model as a read-out of what the map would deliver at the rack.
     detailed_fuel = mode == "transient" and options.fuel_system == "detailed"
+    rate_segments = int(v("fuel_pump.detailed.coupling.rate_segments")) if detailed_fuel else 0
     areas = wall_areas(P)
     timing = (v("injection.timing.speed"), v("injection.timing.start"))
     fric = model.add(MeanFmepFriction(
@@ -227,7 +229,8 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
             # mass, start and duration are parameters the driver sets per injection from the
             # cylinder's pump-line-nozzle system (free symbols of the DAE, see
             # simulation.transient and fuel.injection.InjectionSystems)
-            inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, params=P))
+            inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, params=P,
+                                     segments=rate_segments))
         else:
             inj = model.add(Injector(f"inj{c}", mass=fuel0, offset=off, use_input=True,
                                      params=P, timing=timing))

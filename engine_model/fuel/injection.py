@@ -70,6 +70,8 @@ class Injection:
     initial_pressure: float = math.nan
     # mass-weighted mean angle of the injection rate (rad from firing TDC)
     centroid: float = math.nan
+    # fuel [kg] of each of equal crank-angle parts of the main injection (rate_segments)
+    segments: tuple = ()
 
     @property
     def duration(self):
@@ -177,6 +179,23 @@ def simulate_injection(params=None, rack=1.0, speed_rpm=1250.0, *, cycles=1, p_l
     return run
 
 
+def rate_segments(res, theta, inj, n):
+    """The injection's fuel in ``n`` equal crank-angle parts of its main injection [kg].
+
+    Parts k = 0 .. n-1 span ``start + k D / n`` to ``start + (k + 1) D / n`` (D the main
+    injection's duration); the first also takes what came before the start, the last the
+    secondary injection after the end, so the parts add up to the cycle's injected mass.  A
+    part below zero (the nozzle taking fuel back as the needle closes) is set to zero and
+    the others scaled to keep the sum."""
+    if n <= 1 or not (inj.duration > 0.0) or inj.mass <= 0.0:
+        return (max(inj.mass, 0.0),) + (0.0,) * max(n - 1, 0)
+    cum = res["fuel.nozzle.injected"] - res["fuel.nozzle.injected"][0]
+    bounds = inj.start + inj.duration * np.arange(1, n) / n
+    at = np.concatenate([[0.0], np.interp(bounds, theta, cum), [inj.mass]])
+    parts = np.clip(np.diff(at), 0.0, None)
+    return tuple(float(m) for m in parts * (inj.mass / parts.sum()))
+
+
 def _figures(res, theta, k_top, cycle, rack, w, n_cells, params):
     rate = res["fuel.nozzle.rate"]
     peak = float(rate.max())
@@ -228,6 +247,9 @@ class InjectionSystems:
     Rack and speed are held over the pump cycle (the rack turns the plunger's helix; what
     it does after spill cannot change this injection).
 
+    Each :class:`Injection` carries the fuel of ``segments`` equal crank-angle parts of its
+    main injection (:func:`rate_segments`): the rate shape the engine's injector receives.
+
     All systems share one flattened DAE; an IDAS integrator is built per speed, its time
     grid being the 720 deg at that speed, with the speed rounded to ``speed_step_rpm``
     (default 0.5 rpm: a change of delivery below 0.01 %, measured slope about 1.7 % per
@@ -238,8 +260,10 @@ class InjectionSystems:
     """
 
     def __init__(self, params, cylinders, *, p_line=5e6, points_per_deg=2, rtol=1e-6,
-                 atol=1e-8, cells=None, compiled="auto", speed_step_rpm=0.5, max_sims=64):
+                 atol=1e-8, cells=None, compiled="auto", speed_step_rpm=0.5, max_sims=64,
+                 segments=1):
         self.params = params
+        self.segments = int(segments)
         self.cylinders = list(cylinders)
         self.phi_start = detailed(params, "cam.rise_start") - LEAD
         beta = detailed(params, "cam.rise_duration")
@@ -290,6 +314,7 @@ class InjectionSystems:
         # the crank angle of the drive restarts at the cycle's phase (a bench state like the others)
         x_end[self.dae.x_names.index("drive.phi")] = self.phi_start
         inj = _figures(res, self.theta, self.k_top, 0, rack, w, self.n_cells, self.params)
+        inj.segments = rate_segments(res, self.theta, inj, self.segments)
         self.wall_time += res.wall_time
         self.total_time += time.perf_counter() - started
         return inj, x_end, res

@@ -304,6 +304,7 @@ ENGINE_SPECS: dict[str, Spec] = {
     "fuel_pump.detailed.valve.discharge_coefficient": S("1", **opt),
     "fuel_pump.detailed.valve.holder_volume": S("m^3", **opt),
     "fuel_pump.detailed.pipe.cells": S("1", integer=True, **opt),
+    "fuel_pump.detailed.coupling.rate_segments": S("1", integer=True, **opt),
     "fuel_pump.detailed.needle.guide_diameter": S("m", **opt),
     "fuel_pump.detailed.needle.seat_diameter": S("m", **opt),
     "fuel_pump.detailed.needle.seat_half_angle": S("rad", **opt),

@@ -9,7 +9,8 @@ file, where the plunger is still on its base circle and the rack sets the helix 
 stroke to come -- and, if the next boundary would pass it, integrates that cylinder's
 pump-line-nozzle system for that injection now (:class:`~engine_model.fuel.injection.
 InjectionSystems`, from the state its previous injection left) and sets the cylinder's
-injector parameters ``inj<c>.mass``, ``inj<c>.injection_start``,
+injector parameters ``inj<c>.mass_<k>`` (the fuel of each of
+``fuel_pump.detailed.coupling.rate_segments`` parts of the rate), ``inj<c>.injection_start``,
 ``inj<c>.injection_duration`` (free parameters of the DAE: nothing is flattened again)
 for the piece that follows.
 
@@ -31,13 +32,15 @@ boundary that changes them lies at most 120 deg (+ a margin) before the sample a
 at least 440 deg after the previous TDC.  The pulse's tails at 68 deg from its flank are
 below 1e-40 of its peak, so the change alters no injection in progress or done.
 
-The engine burns what the fuel system injected: the smooth trapezoid the injector makes of
-(mass, start, duration) integrates exactly to ``mass`` over the cycle
-(:func:`~engine_model.cylinder.combustion.injection_rate`), and ``mass`` is the system's
-injected mass of that pump cycle.  The trapezoid keeps the detailed injection's duration
-(first rise above, first fall below 1 % of the peak rate) and its rate-weighted mean angle
-(centroid): its half-height start is ``centroid - duration / 2``.  The rate's own shape
-(a jerk pump's rises) is not passed on.
+The engine burns what the fuel system injected: the injector's rate is N smooth trapezoids
+over the N equal parts of the detailed injection's main duration (from its start: first rise
+above, first fall below 1 % of the peak rate), each with the fuel the system injected in that
+part (:func:`~engine_model.fuel.injection.rate_segments`); each trapezoid integrates exactly
+to its mass over the cycle (:func:`~engine_model.cylinder.combustion.injection_rate`) and the
+masses add up to the system's injected mass of that pump cycle.  So the engine sees the
+rate's shape (the jerk pump's rising rate) to within the parts' width and the flanks'
+1.25 deg.  With N = 1, one trapezoid keeps the duration and the rate-weighted mean angle
+(its half-height start is ``centroid - duration / 2``).
 """
 from __future__ import annotations
 
@@ -54,17 +57,30 @@ PIECES_PER_CYCLE = 6
 #: extra angle [rad] beyond the predicted next boundary within which a sample angle is
 #: served now (the speed may rise within a piece)
 MARGIN = math.radians(30.0)
-#: the injector parameters the driver sets (local names on each ``inj<c>``)
-INJECTOR_PARAMETERS = ("mass", "injection_start", "injection_duration")
+#: the injector timing parameters the driver sets (local names on each ``inj<c>``), besides
+#: the fuel of each part of the rate, ``mass_<k>``
+INJECTOR_TIMING = ("injection_start", "injection_duration")
 #: settle cycles of the line at the initial point before the transient
 WARM_UP_CYCLES = 6
 
 
-def injector_parameters(cylinders):
+def rate_segments(params):
+    """Parts of the injection rate the engine receives (``fuel_pump.detailed.coupling.
+    rate_segments``)."""
+    from engine_model.parameters.declare import lookup
+
+    n = int(lookup(params, "fuel_pump.detailed.coupling.rate_segments").value)
+    if n < 1:
+        raise ValueError(f"fuel_pump.detailed.coupling.rate_segments = {n}: must be >= 1")
+    return n
+
+
+def injector_parameters(cylinders, segments):
     """The free parameter names of the detailed injection of ``cylinders`` (``["cyl1", ...]``
-    or numbers)."""
+    or numbers) with ``segments`` parts of the rate."""
     nums = [int(str(c).replace("cyl", "")) for c in cylinders]
-    return [f"inj{n}.{p}" for n in nums for p in INJECTOR_PARAMETERS]
+    local = [f"mass_{k}" for k in range(segments)] + list(INJECTOR_TIMING)
+    return [f"inj{n}.{p}" for n in nums for p in local]
 
 
 def predicted_rack(s, s_dot, s_eq, dt, f_n, zeta, stop):
@@ -94,8 +110,9 @@ class DetailedFuelling:
     def __init__(self, params, offsets, governor, *, compiled="auto", rtol=1e-6, atol=1e-8):
         self.offsets = dict(offsets)
         self.cylinders = sorted(self.offsets)
+        self.segments = rate_segments(params)
         self.systems = InjectionSystems(params, self.cylinders, compiled=compiled, rtol=rtol,
-                                        atol=atol)
+                                        atol=atol, segments=self.segments)
         self.lead = -self.systems.phi_start  # sample angle before the TDC [rad]
         self.governor = dict(governor)
         #: free-parameter values the next piece runs with
@@ -134,11 +151,19 @@ class DetailedFuelling:
         return rack
 
     def _set(self, c, inj, sample):
-        centroid = inj.centroid if math.isfinite(inj.centroid) else inj.start + 0.5 * inj.duration
-        duration = inj.duration if math.isfinite(inj.duration) and inj.duration > 0 else math.radians(1.0)
-        self.p[f"inj{c}.mass"] = max(inj.mass, 0.0)
+        ok = math.isfinite(inj.duration) and inj.duration > 0.0
+        duration = inj.duration if ok else math.radians(1.0)  # no injection: any width
+        if self.segments == 1:
+            # one trapezoid: the detailed injection's duration about its centroid
+            centre = inj.centroid if math.isfinite(inj.centroid) else inj.start + 0.5 * duration
+            start = centre - 0.5 * duration
+        else:
+            start = inj.start if ok else self.p.get(f"inj{c}.injection_start", -0.2)
+        masses = inj.segments or (max(inj.mass, 0.0),) + (0.0,) * (self.segments - 1)
+        for k, m in enumerate(masses):
+            self.p[f"inj{c}.mass_{k}"] = m
         self.p[f"inj{c}.injection_duration"] = duration
-        self.p[f"inj{c}.injection_start"] = centroid - 0.5 * duration
+        self.p[f"inj{c}.injection_start"] = start
         tdc = sample + self.lead
         self.records.append({"cylinder": c, "cycle": int(math.floor(tdc / FOUR_PI + 1e-9)) + 1,
                              "tdc": tdc, "injection": inj})

@@ -34,6 +34,7 @@ from engine_model.engine.trace_sets import LEVELS, add_balance_outputs, trace_ou
 from engine_model.fuel.fuel_pump import rack_for_fuel
 from engine_model.simulation.fuel_coupling import (PIECES_PER_CYCLE, DetailedFuelling,
                                                    injector_parameters)
+from engine_model.simulation.fuel_coupling import rate_segments as fuel_rate_segments
 
 #: pieces a failed cycle chunk is retried in (720 output intervals: 60 per piece)
 RETRY_PIECES = 12
@@ -191,7 +192,8 @@ def transient_model(sim, *, speed_rpm, load_initial, fuel0=6e-5, rack0=0.3, free
     symbol = [GOVERNOR_SETTING] if compiles(sim.solver.compiled) else []
     if sim.options.fuel_system == "detailed":
         # the injectors' mass and timing, set per injection by the driver (fuel_coupling)
-        symbol += injector_parameters([n for n in model.children if n.startswith("cyl")])
+        symbol += injector_parameters([n for n in model.children if n.startswith("cyl")],
+                                      fuel_rate_segments(sim.parameters))
     dae = flatten(model, free=symbol + [n for n in free if n not in symbol])
     return model, dae
 

@@ -166,6 +166,9 @@ def _summary(scenario, sim, res):
     summary["torsional_natural_frequencies_Hz"] = [
         round(f, 6) for f in natural_frequencies(sim.parameters, sim.options.crankshaft,
                                                  n_cylinders=sim.options.cylinders_active)]
+    if res.fuel_system:
+        # the detailed fuel system's own cost and the rack prediction's error at its samples
+        summary["fuel_system"] = res.fuel_system
     if not res.initial.converged:
         summary["warnings"].insert(0, f"initial steady state not converged in "
                                       f"{res.initial.cycles} cycles")
@@ -177,6 +180,8 @@ def _write(folder, scenario, res, summary):
     writers.write_json(summary, folder / "summary.json")
     if "csv" in formats:
         writers.write_cycles_csv(res.cycles, folder / "cycles.csv")
+        if res.injections:  # fuel_system = "detailed": every injection of every cylinder
+            writers.write_cycles_csv(res.injections, folder / "injections.csv")
     if "json" in formats:
         writers.write_json(res.cycles, folder / "cycles.json")
     if res.trace and res.trace_level != "none":

@@ -51,7 +51,7 @@ def test_rack_prediction_solves_the_sleeve_equation():
 
 @pytest.fixture(scope="module")
 def systems():
-    return InjectionSystems(None, [1, 2], cells=8, points_per_deg=1, compiled=False)
+    return InjectionSystems(None, [1, 2], cells=8, points_per_deg=1, compiled=False, segments=4)
 
 
 def test_each_injection_starts_from_the_state_the_previous_one_left(systems):
@@ -68,6 +68,9 @@ def test_each_injection_starts_from_the_state_the_previous_one_left(systems):
     for inj in (a, b, c, low):
         assert abs(inj.balance_error) < 5e-3  # issue acceptance 1
         assert inj.start < inj.centroid < inj.end
+        # the rate's parts hold the injection's fuel; a jerk pump's rate rises
+        assert sum(inj.segments) == pytest.approx(inj.mass, rel=1e-12)
+        assert inj.segments[0] < max(inj.segments)
 
 
 class _StubSystems:
@@ -107,7 +110,7 @@ def test_boundaries_serve_each_cylinder_once_a_cycle_before_its_injection(monkey
         x["governor.s"] = rng.uniform(0.2, 0.8)  # a moving rack: every served mass differs
         f.serve(phi, w, x, 120 * DEG)
         for c in f.cylinders:
-            if f.p.get(f"inj{c}.mass") != before.get(f"inj{c}.mass"):
+            if f.p.get(f"inj{c}.mass_0") != before.get(f"inj{c}.mass_0"):
                 changed_at[c].append(phi)
         phi += piece
     for c in f.cylinders:
@@ -122,9 +125,11 @@ def test_boundaries_serve_each_cylinder_once_a_cycle_before_its_injection(monkey
         cycles.setdefault(r["cylinder"], []).append(r["cycle"])
     for c, ks in cycles.items():
         assert ks == sorted(set(ks)) and ks[0] == 1  # once a cycle, from cycle 1
-    # the parameters keep the centroid and duration of the detailed injection
-    assert f.p["inj1.injection_start"] + 0.5 * f.p["inj1.injection_duration"] == \
-        pytest.approx(-5 * DEG)
+    # the parameters keep the start and duration of the detailed injection; the stub
+    # gives no rate parts, so all its fuel is in the first
+    assert f.p["inj1.injection_start"] == pytest.approx(-12 * DEG)
+    assert f.p["inj1.injection_duration"] == pytest.approx(14 * DEG)
+    assert f.p["inj1.mass_0"] > 0 and f.p["inj1.mass_1"] == 0.0
 
 
 def test_cycle_table_gets_the_injection_columns_of_each_cylinder():

@@ -181,10 +181,11 @@ class DetailedFuelling:
         for c in self.cylinders:
             while self.next_sample[c] <= horizon:
                 sample = self.next_sample[c]
+                late = 0.0
                 if sample < phi_now - 1e-9:
                     # passed before it was served: the boundary before would have had to serve
                     # it; the injection itself starts 68 deg later, so it is served late but
-                    # before it begins, and said so in the samples list
+                    # before it begins, and said so in the samples list (``late``, rad)
                     late = phi_now - sample
                     if late > math.radians(60.0):
                         raise RuntimeError(f"detailed fuel system: cylinder {c}'s sample angle "
@@ -201,7 +202,7 @@ class DetailedFuelling:
                 inj = self.systems.inject(c, rack, w_piece, cycle)
                 self._set(c, inj, sample)
                 self.samples.append({"cylinder": c, "sample": sample, "rack_predicted": rack,
-                                     "rack_reached": math.nan})
+                                     "rack_reached": math.nan, "late": late})
                 self.next_sample[c] = sample + FOUR_PI
                 served.append(c)
         return served

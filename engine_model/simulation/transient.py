@@ -474,6 +474,7 @@ def run_transient(sim, *, speed_rpm, load_initial, load_profile, cycles, steady=
                       else math.nan,
                       "rack_prediction_error_rms": float(np.sqrt(np.mean(errs ** 2)))
                       if errs.size else math.nan,
+                      "late_samples": sum(1 for smp in fuelling.samples if smp["late"] > 0),
                       "initial": fuelling.initial.row()}
     return TransientResult(trace, units, complete, reason, start.steady, dae, cyl_names, swept,
                            _time.perf_counter() - started, x, None, failure, start,

@@ -28,8 +28,8 @@ boundary before its sample angle (81.5 deg before its TDC, 68 deg before its inj
 begin) and after its previous injection's injected mass has been reset: Whitehouse-Way's
 m_i (:func:`~engine_model.cylinder.combustion.injected_fraction`) returns to zero about
 180 deg after the pulse centre, i.e. some 190 deg after the previous firing TDC, and the
-boundary that changes them lies at most 120 deg (+ a margin) before the sample angle, i.e.
-at least 440 deg after the previous TDC.  The pulse's tails at 68 deg from its flank are
+boundary that changes them lies at most one piece plus :data:`MARGIN` (150 deg at the
+initial speed) before the sample angle, i.e. about 490 deg or more after the previous TDC.  The pulse's tails at 68 deg from its flank are
 below 1e-40 of its peak, so the change alters no injection in progress or done.
 
 The engine burns what the fuel system injected: the injector's rate is N smooth trapezoids

@@ -64,7 +64,9 @@ def key(sim, point) -> str:
             h.update(f"{name}=file:".encode() + hashlib.sha256(par.path.read_bytes()).digest())
         else:
             h.update(f"{name}={np.asarray(par.value, dtype=float).tolist()!r};".encode())
-    h.update(repr(sorted(sim.options.as_dict().items())).encode())
+    # the steady state is solved on the dyno model, which takes its fuel as an input whatever
+    # the fuel system (engine.assembly): a detailed run shares the map run's entries
+    h.update(repr(sorted(sim.options.replace(fuel_system="map").as_dict().items())).encode())
     h.update(repr([(f, getattr(sim.solver, f)) for f in _SOLVER_FIELDS]).encode())
     h.update(repr(sorted(point.items())).encode())
     return h.hexdigest()

@@ -185,3 +185,15 @@ def test_two_detailed_cycles_of_the_load_increase():
         for a, b in zip(rs, rs[1:]):
             assert b["initial_pressure_bar"] == pytest.approx(a["residual_pressure_bar"],
                                                               rel=1e-9, abs=1e-9)
+
+
+def test_the_detailed_run_shares_the_map_runs_steady_state():
+    from engine_model.config.scenario import load_scenario
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation import steady_cache
+
+    sim = Simulation.from_scenario(load_scenario("scenarios/load_increase_10_75.toml"),
+                                   SolverSettings())
+    point = {"speed_rpm": 1180.0, "load_fraction": 0.1}
+    detailed = sim.with_changes(options=sim.options.replace(fuel_system="detailed"))
+    assert steady_cache.key(detailed, point) == steady_cache.key(sim, point)

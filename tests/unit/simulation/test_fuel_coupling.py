@@ -197,3 +197,18 @@ def test_the_detailed_run_shares_the_map_runs_steady_state():
     point = {"speed_rpm": 1180.0, "load_fraction": 0.1}
     detailed = sim.with_changes(options=sim.options.replace(fuel_system="detailed"))
     assert steady_cache.key(detailed, point) == steady_cache.key(sim, point)
+
+
+def test_where_parameters_change_the_old_and_new_pulses_are_nil():
+    """Between about 490 deg after a cylinder's TDC (its earliest change) and 81.5 deg before
+    the next (its sample angle), neither the last injection nor the next one, whatever their
+    timing, has any rate or injected mass there: a change alters no injection."""
+    from engine_model.cylinder import combustion
+
+    for start, dur in ((-12.5, 7.9), (-13.0, 23.0), (-12.0, 12.0)):
+        for rel in np.linspace(488.0, 720.0 - 81.5, 12):  # deg after the previous TDC
+            for phi in (rel, rel - 720.0):  # as seen by the last pulse and by the next
+                f = float(combustion.injected_fraction(phi * DEG, start * DEG, dur * DEG))
+                r = float(combustion.injection_rate(phi * DEG, 1.0, start * DEG, dur * DEG))
+                # the rate's tails; the closed-form fraction is zero to its round-off
+                assert abs(r) < 1e-40 and abs(f) < 1e-14, (start, dur, rel)

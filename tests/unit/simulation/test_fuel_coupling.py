@@ -169,11 +169,12 @@ def test_two_detailed_cycles_of_the_load_increase():
         durations = [row[f"injection_duration_deg_cyl{c}"] for c in cyls]
         assert max(durations) - min(durations) > 0.1
         # what the engine burns is what each system injected (cylinder 1's injection
-        # straddles the cycle boundary at its TDC: the others lie inside their cycle)
+        # straddles the cycle boundary at its TDC: the others lie inside their cycle), to
+        # IDAS's integration of the engine's injected-fuel accumulator (measured: 3e-5)
         for c in cyls:
             if c != 1:
                 assert row[f"fuel_cyl{c}_mg"] == pytest.approx(row[f"fuel_injected_mg_cyl{c}"],
-                                                                rel=1e-5)
+                                                                rel=1e-4)
     # the rack rose with the load: more fuel in cycle 2, every cylinder
     for c in cyls:
         assert rows[1][f"fuel_injected_mg_cyl{c}"] > rows[0][f"fuel_injected_mg_cyl{c}"]

@@ -164,6 +164,12 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
                                "of the unperturbed parameters)")
     if method not in ("forward", "auto"):
         raise SensitivityError(f"method = {method!r}: only 'forward' (or 'auto') is built")
+    if sim.options.fuel_system != "map":
+        # the detailed fuel system sets the injectors between pieces of a cycle from separate
+        # integrations (simulation.fuel_coupling); this chunk loop does not, and would run at
+        # constant injector values
+        raise SensitivityError(f"models.fuel_system = {sim.options.fuel_system!r}: the droop "
+                               "sensitivities are built for the fuel pump's map only")
     started = _time.perf_counter()
     names = list(names or DEFAULT_PARAMETERS[sim.options.friction])
     if steady is None:

@@ -184,3 +184,13 @@ def test_sensitivity_table_and_files(tmp_path):
     assert len(rows) == 4 and {r["parameter"] for r in rows} == {"a", "b"}
     plot_tornado(table, tmp_path / "t.png")
     assert (tmp_path / "t.png").stat().st_size > 1000
+
+
+def test_detailed_fuel_system_is_refused(params):
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+
+    sim = Simulation(params, ModelOptions(fuel_system="detailed"), SolverSettings())
+    with pytest.raises(SensitivityError, match="fuel_system"):
+        droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.1,
+                            load_profile=lambda t: 0.75, cycles=1, steady=_FakeSteady())

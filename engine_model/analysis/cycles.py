@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from engine_model.analysis import balances
+from engine_model.analysis.droop import droop_outputs
 from engine_model.analysis.friction_figures import (
     COMPONENTS,
     GROUPS,
@@ -510,13 +511,12 @@ def summarise(result, rows):
     speed_initial_rpm = float(result.initial.speed_rpm)
     tr = result.trace
     engine_time_s = float(tr["time"][-1]) if tr and len(tr.get("time", ())) else 0.0
-    speeds = np.array([r["speed_rpm"] for r in rows]) if rows else np.array([speed_initial_rpm])
+    # cycle 1 starts at the load change (the cycle windows above)
+    change_time_s = float(cycle_span(tr, 1)[0]) if rows and tr and "crank.phi" in tr else 0.0
+    d = droop_outputs(speed_initial_rpm, [r["speed_rpm"] for r in rows],
+                      [r["time_s"] for r in rows], change_time_s)
     return {
-        "speed_initial_rpm": round(speed_initial_rpm, 6),
-        "speed_min_rpm": round(float(speeds.min()), 6),
-        "speed_final_rpm": round(float(speeds[-1]), 6),
-        "droop_max_rpm": round(float(speed_initial_rpm - speeds.min()), 6),
-        "droop_final_rpm": round(float(speed_initial_rpm - speeds[-1]), 6),
+        **{k: round(v, 6) if isinstance(v, float) else v for k, v in d.items()},
         "cycles": len(rows),
         "engine_time_s": round(engine_time_s, 6),
         "complete": bool(result.complete),
@@ -524,7 +524,6 @@ def summarise(result, rows):
         "reason": result.reason,
         "failure": result.failure or None,
         "warnings": run_warnings(rows),
-        "speed_min_cycle": int(np.argmin(speeds)) + 1 if rows else 0,
         "boost_initial_bar": round(rows[0]["boost_bar"], 6) if rows else None,
         "boost_final_bar": round(rows[-1]["boost_bar"], 6) if rows else None,
         "rack_final": round(rows[-1]["rack"], 6) if rows else None,

@@ -103,6 +103,10 @@ def test_summary_from_result_and_rows():
     s = cycles.summarise(res, rows)
     assert s["speed_initial_rpm"] == 1180.0 and s["droop_max_rpm"] == pytest.approx(30.0)
     assert s["speed_min_cycle"] == 2 and s["cycles"] == 3 and s["outcome"] == "completed"
+    # analysis.droop: cycle 2 is the last one outside 1 % of the final 1180 rpm
+    assert s["recovery_cycles"] == 2 and s["recovered"] is False
+    t0 = cycles.cycle_span(res.trace, 1)[0]
+    assert s["recovery_time_s"] == pytest.approx(rows[1]["time_s"] - t0, abs=1e-6)
     assert s["engine_time_s"] == pytest.approx(float(res.trace["time"][-1]), abs=1e-6)
     assert s["cycles_outside_maps"] == 2
     assert any(w.startswith("compressor outside its map in cycle(s) 2-3") for w in s["warnings"])

@@ -1,6 +1,7 @@
 """Command line: ``engine-model`` (also ``python -m engine_model``).
 
     engine-model run SCENARIO --out DIR [--set path=value ...] [--force] [--trace LEVEL]
+    engine-model sweep SWEEP --out DIR [--workers N] [--dask ADDRESS|local] [--force]
     engine-model steady --speed RPM --load FRACTION [--out DIR] [--set path=value ...]
     engine-model full-load --out DIR [--speeds 1000,1100,...]
     engine-model params [PATTERN]
@@ -19,6 +20,7 @@ The CLI is thin: it turns options into a scenario or a parameter set, a
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -76,6 +78,30 @@ def _parser():
     r.add_argument("--steady-cycles", type=int, default=40, metavar="N",
                    help="cycles allowed for the initial steady state (default 40); fewer give "
                         "a rough start for quick checks")
+    w = sub.add_parser("sweep", help="run a grid of scenario overrides in parallel and merge "
+                                     "the summaries (docs/sweeps.md)")
+    w.add_argument("sweep", type=Path, help="sweep file (TOML), e.g. "
+                   "scenarios/sweeps/oil_temperature.toml")
+    w.add_argument("--out", type=Path, default=None,
+                   help="output directory (default results/<sweep file name>)")
+    w.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes (default: the CPUs this process may use); with "
+                        "--dask local the number of Dask workers")
+    w.add_argument("--dask", default=None, metavar="ADDRESS",
+                   help="run the cases on a Dask distributed cluster: a scheduler address "
+                        "(tcp://host:8786) or 'local' for a LocalCluster of --workers "
+                        "processes (optional extra: pip install 'engine-model[dask]')")
+    w.add_argument("--force", action="store_true", help="replace an existing output directory")
+    w.add_argument("--quiet", action="store_true", help="no progress output")
+    w.add_argument("--trace", choices=TRACE_LEVELS, default="none",
+                   help="trace.h5 of each case: none (default; summary.json, cycles.csv and "
+                        "the figures are written all the same), standard or full")
+    w.add_argument("--max-steps", type=int, default=20000, metavar="N",
+                   help="IDAS steps allowed per engine cycle (default 20000)")
+    w.add_argument("--no-steady-cache", action="store_true",
+                   help="solve every case's initial steady state afresh")
+    w.add_argument("--steady-cycles", type=int, default=40, metavar="N",
+                   help="cycles allowed for each initial steady state (default 40)")
     s = sub.add_parser("steady", help="steady operating point at a speed and load")
     s.add_argument("--speed", type=float, required=True, help="engine speed [rpm]")
     s.add_argument("--load", type=float, required=True,
@@ -151,6 +177,41 @@ def cmd_run(args):
               f"to {out}/ cover the cycles before (summary.json: \"complete\": false)",
               file=sys.stderr)
     return 0 if outcome.complete else 1
+
+
+def _cpus():
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def cmd_sweep(args):
+    from engine_model.config.sweep import load_sweep
+    from engine_model.studies.sweep import run_sweep
+
+    sweep = load_sweep(args.sweep)
+    for opt, val in (("--max-steps", args.max_steps), ("--steady-cycles", args.steady_cycles),
+                     ("--workers", args.workers if args.workers is not None else 1)):
+        if val < 1:
+            raise ValueError(f"{opt} {val}: must be at least 1")
+    workers = args.workers or min(_cpus(), len(sweep.cases))
+    solver = SolverSettings(max_steps_per_cycle=args.max_steps,
+                            steady_max_cycles=args.steady_cycles,
+                            output_step_deg=sweep.scenario.run.output_step_deg,
+                            compiled=COMPILED, steady_cache=not args.no_steady_cache)
+    out = args.out or Path("results") / args.sweep.stem
+    report = run_sweep(sweep, out, workers=workers, dask=args.dask, solver=solver,
+                       trace=args.trace, force=args.force, log=_log(args.quiet),
+                       command=["engine-model", *sys.argv[1:]])
+    c = report["counts"]
+    print(f"sweep: {c['total']} case(s): {c['completed']} completed, {c['incomplete']} ended "
+          f"early, {c['failed']} failed; results in {out}/ (sweep.csv, sweep.json, sweep.png)")
+    for f in report["failed"]:
+        print(f"  failed: {f['name']}: {f['reason']}", file=sys.stderr)
+    for f in report["incomplete"]:
+        print(f"  ended early: {f['name']}: {f['reason']}", file=sys.stderr)
+    return 0 if c["completed"] == c["total"] else 1
 
 
 def _parameters(sets, path=None):
@@ -242,7 +303,7 @@ def main(argv=None):
             demo.run(args.out)
             print(f"results written to {args.out}/")
             return 0
-        return {"run": cmd_run, "steady": cmd_steady, "full-load": cmd_full_load,
+        return {"run": cmd_run, "sweep": cmd_sweep, "steady": cmd_steady, "full-load": cmd_full_load,
                 "params": cmd_params, "calibrate": cmd_calibrate}[args.command](args)
     except KeyboardInterrupt as err:
         msg = str(err) if str(err) else "interrupted; earlier results were left as they were"

@@ -53,7 +53,7 @@ class RunOutcome:
 
 
 def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=True,
-                 trace="standard", command=None):
+                 trace="standard", command=None, precompile=True):
     """Run ``scenario`` and write its results to ``out``; returns a :class:`RunOutcome`.
 
     ``trace``: "none" | "standard" | "full" (which per-degree quantities
@@ -61,11 +61,15 @@ def run_scenario(scenario, out, *, solver=None, force=False, log=None, progress=
     KeyboardInterrupt with the message of what was kept; an integrator failure
     in the steady state or another unexpected error raises :class:`StepFailed`
     naming the step.  A transient that ends early still writes its results.
+    ``precompile=False``: no background process compiling the transient beside the steady
+    state (the transient compiles, or finds its code cached, itself); for callers that are
+    already one of several worker processes (``engine-model sweep``), and inside daemonic
+    workers (Dask's), which may not start processes of their own.
     """
     sim = Simulation.from_scenario(scenario, solver or SolverSettings())
     stage = Staging(Path(out), force)
     # the transient model does not depend on the steady solution: compile it meanwhile
-    background = _start_precompile(sim, scenario.run, trace, log)
+    background = _start_precompile(sim, scenario.run, trace, log) if precompile else None
     started = time.perf_counter()
     started_utc = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     step = "the initial steady state"

@@ -75,11 +75,12 @@ def plot_sweep(rows, variables, units, path, title="", outputs=PLOTTED):
                 groups.setdefault(tuple(r.get(v) for v in others), []).append(r)
             for key, rs in groups.items():
                 rs = sorted(rs, key=lambda r: r[x])
-                label = ", ".join(f"{v} = {_cell(k)}" for v, k in zip(others, key)) or None
+                label = ", ".join(f"{v} = {_cell(k)}" for v, k in zip(others, key)
+                                  if k is not None) or None
                 ax.plot([r[x] for r in rs], [r.get(out, math.nan) for r in rs], "o-",
                         label=label, ms=4)
             ax.set_xlabel(header(x, units.get(x)), fontsize=8)
-            if others and len(groups) <= 12:
+            if len(groups) > 1 and len(groups) <= 12:
                 ax.legend(fontsize=6)
         else:
             names = [r["case"] for r in done]

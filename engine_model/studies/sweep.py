@@ -258,9 +258,8 @@ def run_sweep(sweep: Sweep, out, *, workers=1, dask=None, solver=None, trace="no
                   "reason": f"the case's settings were refused: {err}"})
             continue
         vals, units = {}, {}
-        for p in sweep.variables:
-            if p in case.point:
-                vals[p], units[p] = _variable(sc, p)
+        for p in sweep.variables:  # every swept path, as this case ran it (set or not)
+            vals[p], units[p] = _variable(sc, p)
         values[case.name] = (vals, units)
         tasks.append(CaseTask(case.name, sc, str((cases_dir / case.name).resolve()), solver,
                               trace))

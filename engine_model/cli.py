@@ -91,6 +91,9 @@ def _parser():
                    help="run the cases on a Dask distributed cluster: a scheduler address "
                         "(tcp://host:8786) or 'local' for a LocalCluster of --workers "
                         "processes (optional extra: pip install 'engine-model[dask]')")
+    w.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scenario or engine parameter in every case, after the "
+                        "sweep's own changes (e.g. --set run.cycles=3 for a quick look)")
     w.add_argument("--force", action="store_true", help="replace an existing output directory")
     w.add_argument("--quiet", action="store_true", help="no progress output")
     w.add_argument("--trace", choices=TRACE_LEVELS, default="none",
@@ -190,7 +193,7 @@ def cmd_sweep(args):
     from engine_model.config.sweep import load_sweep
     from engine_model.studies.sweep import run_sweep
 
-    sweep = load_sweep(args.sweep)
+    sweep = load_sweep(args.sweep).with_sets(args.set)
     for opt, val in (("--max-steps", args.max_steps), ("--steady-cycles", args.steady_cycles),
                      ("--workers", args.workers if args.workers is not None else 1)):
         if val < 1:

@@ -75,6 +75,18 @@ class Sweep:
             out += [p for p in c.point if p not in out]
         return out
 
+    def with_sets(self, sets, origin="--set") -> "Sweep":
+        """The sweep with ``path=value`` strings applied to every case, after its own changes
+        (``engine-model sweep --set``; as ``run --set`` overrides the scenario file).  Checked
+        now against the base scenario: ConfigError naming ``origin``, the key and the value."""
+        sets = tuple(sets)
+        if not sets:
+            return self
+        apply_sets(self.scenario, list(self.base) + list(sets), origin=origin)
+        cases = tuple(Case(c.name, c.sets + sets, c.point) for c in self.cases)
+        return Sweep(self.path, self.origin, self.description, self.scenario,
+                     self.base + sets, self.axes, cases)
+
     def case_scenario(self, case: Case) -> Scenario:
         """The scenario of ``case`` (raises ConfigError naming the file, case, key and value)."""
         return apply_sets(self.scenario, list(case.sets),

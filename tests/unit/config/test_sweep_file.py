@@ -95,3 +95,11 @@ def test_shipped_sweeps_load():
              for c in oil.cases]
     assert temps == pytest.approx([40, 60, 80, 100, 120])
     assert len(load_sweep(ROOT / "scenarios" / "sweeps" / "oil_load_inertia.toml").cases) == 9
+
+
+def test_command_line_sets_apply_to_every_case_last_and_are_checked(tmp_path):
+    sw = load_sweep(ROOT / "scenarios" / "sweeps" / "smoke.toml").with_sets(["run.cycles=3"])
+    assert all(c.sets[-1] == "run.cycles=3" for c in sw.cases)
+    assert sw.case_scenario(sw.cases[0]).run.cycles == 3
+    with pytest.raises(ConfigError, match="--set.*run.cycles = -1"):
+        sw.with_sets(["run.cycles=-1"])

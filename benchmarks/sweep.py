@@ -16,10 +16,11 @@ then the same sweep runs
 each from fresh processes (their start-up is in the times).  ``--repeat R`` runs the serial
 and the parallel sweep R times, alternately (serial, parallel, serial, ...), and reports the
 ratio of the fastest of each as well as of each pair: on a shared machine the load of others
-changes within minutes, and alternating exposes both to the same conditions.  Printed: wall times, the ratio
-parallel / serial (acceptance: at most 0.6), whether the Dask path's sweep.csv and sweep.json
-are byte-identical to the process pool's, and the load average before and after (the machine
-may be shared: the ratio within one run is what counts).  Results also go to ``--out``.
+changes within minutes, and alternating exposes both to the same conditions.  Printed: wall
+times, the ratio parallel / serial (acceptance: at most 0.6), whether the Dask path's
+sweep.csv and sweep.json are byte-identical to the process pool's, and the load average
+before and after (the machine may be shared: the ratio within one run is what counts).
+Results also go to ``--out``.
 """
 from __future__ import annotations
 

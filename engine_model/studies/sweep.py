@@ -150,7 +150,7 @@ def _execute(tasks, workers, dask, on_done, log):
         return
     import multiprocessing
 
-    with ProcessPoolExecutor(max_workers=workers,
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
                              mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {pool.submit(run_case, t): t for t in tasks}
         try:
@@ -169,7 +169,7 @@ def _execute(tasks, workers, dask, on_done, log):
             raise
 
 
-def _dask_client(dask, workers, log):
+def _dask_client(dask, workers, tasks, log):
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -178,10 +178,11 @@ def _dask_client(dask, workers, log):
     if dask == "local":
         # single-threaded worker processes (one case each at a time), no memory limit (a
         # nanny would otherwise pause or restart a worker in the middle of a run)
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               memory_limit=0, dashboard_address=None)
+        cluster = LocalCluster(n_workers=min(workers, len(tasks)), threads_per_worker=1,
+                               processes=True, memory_limit=0, dashboard_address=None)
         if log:
-            log(f"sweep: started a Dask LocalCluster of {workers} worker process(es)")
+            log(f"sweep: started a Dask LocalCluster of {min(workers, len(tasks))} worker "
+                f"process(es)")
         return Client(cluster), cluster
     try:
         client = Client(dask, timeout="20s")
@@ -196,7 +197,7 @@ def _dask_client(dask, workers, log):
 def _execute_dask(tasks, workers, dask, on_done, log):
     from distributed import as_completed as dask_completed
 
-    client, cluster = _dask_client(dask, workers, log)
+    client, cluster = _dask_client(dask, workers, tasks, log)
     try:
         futures = {client.submit(run_case, t, pure=False, key=f"engine-model-case-{t.name}-"
                                  f"{os.getpid()}-{time.time_ns()}"): t for t in tasks}

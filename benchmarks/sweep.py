@@ -59,9 +59,15 @@ def _timed(label, sweep, out, **kw):
     report = run_sweep(sweep, out, **kw)
     wall = time.perf_counter() - t
     c = report["counts"]
-    print(f"{label:>28s}: {wall:7.1f} s wall ({c['completed']}/{c['total']} completed, "
-          f"load average {os.getloadavg()[0]:.2f})", flush=True)
+    info = json.loads((Path(out) / "sweep_info.json").read_text())
+    cpu = sum(info["case_cpu_time_s"].values())
+    CPU[label.split(" #")[0]] = CPU.get(label.split(" #")[0], []) + [round(cpu, 1)]
+    print(f"{label:>30s}: {wall:7.1f} s wall, cases' CPU {cpu:6.1f} s ({c['completed']}/"
+          f"{c['total']} completed, load average {os.getloadavg()[0]:.2f})", flush=True)
     return wall, report
+
+
+CPU = {}
 
 
 def main(argv=None):
@@ -107,6 +113,7 @@ def main(argv=None):
                 (tmp / "dask" / n).read_bytes() == (tmp / "parallel" / n).read_bytes()
                 for n in ("sweep.csv", "sweep.json"))
         rows = [(c["name"], c["outputs"].get("droop_max_rpm")) for c in rp["cases"]]
+    result["cases_cpu_s"] = CPU
     result["loadavg_before"] = [round(x, 2) for x in load_before]
     result["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
     result["date_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())

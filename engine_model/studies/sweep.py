@@ -94,10 +94,10 @@ def _reason(err):
 def run_case(task: CaseTask) -> dict:
     """Run one case into ``task.out``; never raises for a failed run (the record says why).
 
-    Returns ``{"name", "status", "reason", "summary", "wall_time_s"}`` with ``summary`` the
+    Returns ``{"name", "status", "reason", "summary", "wall_time_s", "cpu_time_s"}`` with ``summary`` the
     run's summary.json content (None when it failed before any result).
     """
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     try:
         outcome = run_scenario(task.scenario, task.out, solver=task.solver, force=True,
                                log=None, progress=False, trace=task.trace,
@@ -105,11 +105,12 @@ def run_case(task: CaseTask) -> dict:
                                precompile=False)
     except Exception as err:  # noqa: BLE001 - a failed case is a result of the sweep
         return {"name": task.name, "status": "failed", "reason": _reason(err), "summary": None,
-                "wall_time_s": time.perf_counter() - started}
+                "wall_time_s": time.perf_counter() - started,
+                "cpu_time_s": time.process_time() - cpu}
     s = outcome.summary
     return {"name": task.name, "status": "completed" if outcome.complete else "incomplete",
             "reason": s.get("reason"), "summary": writers.rounded(s),
-            "wall_time_s": time.perf_counter() - started}
+            "wall_time_s": time.perf_counter() - started, "cpu_time_s": time.process_time() - cpu}
 
 
 def _variable(sc, path):
@@ -294,6 +295,9 @@ def run_sweep(sweep: Sweep, out, *, workers=1, dask=None, solver=None, trace="no
         "workers": workers,
         "case_wall_time_s": {n: round(r.get("wall_time_s", 0.0), 3)
                              for n, r in sorted(records.items())},
+        # CPU seconds of each case's worker process (a compiler it starts not included)
+        "case_cpu_time_s": {n: round(r.get("cpu_time_s", 0.0), 3)
+                            for n, r in sorted(records.items())},
         "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         "command": list(command) if command else ["engine-model", *sys.argv[1:]],
         "python": platform.python_version(),

@@ -116,6 +116,8 @@ def run_case(task: CaseTask) -> dict:
 def _variable(sc, path):
     """(SI value, unit) of ``path`` in the case's scenario ``sc``."""
     head, _, rest = path.partition(".")
+    if path == "description":
+        return sc.description, ""
     if path in SCENARIO_UNITS or head in ("run", "load_change", "models") or (
             head == "engine" and rest in ("path", "cylinders_active")):
         obj = {"run": sc.run, "load_change": sc.load_change, "models": sc.models,

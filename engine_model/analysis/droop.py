@@ -70,6 +70,22 @@ UNITS = {
 }
 
 
+def recovery_time(speeds_rpm, end_times_s, change_time_s=0.0, band=RECOVERY_BAND):
+    """(``recovery_time_s``, ``recovery_cycles``) of cycle-mean speeds (module notes).
+
+    The end of the last cycle whose mean speed lies more than ``band`` x the final speed
+    from the final speed, counted from ``change_time_s``; (0.0, 0) when no cycle does.
+    """
+    n = np.asarray(speeds_rpm, dtype=float).ravel()
+    t = np.asarray(end_times_s, dtype=float).ravel()
+    if n.size == 0:
+        return 0.0, 0
+    final = float(n[-1])
+    outside = np.flatnonzero(np.abs(n - final) > band * abs(final))
+    last_out = int(outside[-1]) + 1 if outside.size else 0  # cycle number (1-based)
+    return (float(t[last_out - 1] - change_time_s) if last_out else 0.0), last_out
+
+
 def droop_outputs(speed_initial_rpm, speeds_rpm, end_times_s, change_time_s=0.0,
                   band=RECOVERY_BAND):
     """The droop outputs (module notes) of cycle-mean speeds after a load change, as a dict.
@@ -95,9 +111,7 @@ def droop_outputs(speed_initial_rpm, speeds_rpm, end_times_s, change_time_s=0.0,
         raise ValueError("droop_outputs: a cycle-mean speed is not finite")
     k_min = int(np.argmin(n))
     final = float(n[-1])
-    outside = np.flatnonzero(np.abs(n - final) > band * abs(final))
-    last_out = int(outside[-1]) + 1 if outside.size else 0  # cycle number (1-based)
-    recovery_time = float(t[last_out - 1] - change_time_s) if last_out else 0.0
+    recovery_s, last_out = recovery_time(n, t, change_time_s, band)
     return {
         "speed_initial_rpm": n0,
         "speed_min_rpm": float(n[k_min]),
@@ -105,7 +119,7 @@ def droop_outputs(speed_initial_rpm, speeds_rpm, end_times_s, change_time_s=0.0,
         "speed_min_cycle": k_min + 1,
         "droop_max_rpm": n0 - float(n[k_min]),
         "droop_final_rpm": n0 - final,
-        "recovery_time_s": recovery_time,
+        "recovery_time_s": recovery_s,
         "recovery_cycles": last_out,
         "recovery_band": band,
         # settled before the end: at least one cycle besides the last is inside the band

@@ -119,3 +119,11 @@ def test_soft_min_gradient_is_the_softmax_and_casadi_agrees():
     val, grad = f(v)
     assert float(val) == pytest.approx(soft_min(v, tau), rel=1e-14)
     assert np.asarray(grad).ravel() == pytest.approx(list(w), abs=1e-12)
+
+
+def test_recovery_time_on_its_own_agrees_with_droop_outputs():
+    from engine_model.analysis.droop import recovery_time
+
+    n = [1170.0, 1150.0, 1130.0, 1138.0, 1145.0, 1149.0, 1150.5, 1150.0]
+    assert recovery_time(n, _times(len(n))) == (pytest.approx(4 * T), 4)
+    assert recovery_time([], []) == (0.0, 0)

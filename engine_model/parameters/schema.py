@@ -196,6 +196,7 @@ FRICTION_SPECS: dict[str, Spec] = {
     "friction.chen_flynn.alpha": S("Pa"),
     "friction.chen_flynn.beta": S("1"),
     "friction.chen_flynn.gamma": S("Pa s/m"),
+    "friction.study.torque_scale": S("1"),
 }
 
 #: the other keys of the engine
@@ -304,6 +305,7 @@ ENGINE_SPECS: dict[str, Spec] = {
     "fuel_pump.detailed.valve.discharge_coefficient": S("1", **opt),
     "fuel_pump.detailed.valve.holder_volume": S("m^3", **opt),
     "fuel_pump.detailed.pipe.cells": S("1", integer=True, **opt),
+    "fuel_pump.detailed.coupling.rate_segments": S("1", integer=True, **opt),
     "fuel_pump.detailed.needle.guide_diameter": S("m", **opt),
     "fuel_pump.detailed.needle.seat_diameter": S("m", **opt),
     "fuel_pump.detailed.needle.seat_half_angle": S("rad", **opt),
@@ -368,6 +370,7 @@ _FRICTION_PREFIX = {
     "valves": "friction.valve_train",
     "aux": "friction.auxiliaries",
     "chen_flynn": "friction.chen_flynn",
+    "study": "friction.study",
 }
 
 

@@ -1,0 +1,196 @@
+"""Droop sensitivities (issue 15): the parameter directions, the cycle-end crossings, and
+(slow) the derivatives against central finite differences of plain runs."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from engine_model.engine.assembly import build_engine
+from engine_model.engine.options import ModelOptions
+from engine_model.parameters import load_parameter_set
+from engine_model.simulation.droop_sensitivity import (
+    DEFAULT_PARAMETERS,
+    SensitivityError,
+    _crossings,
+    parameter_directions,
+)
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_parameter_set()
+
+
+def _model(params, **options):
+    return build_engine(params, ModelOptions(**options), mode="transient", speed_rpm=1180.0,
+                        fuel0=6e-5, rack0=0.3, load_fraction0=0.1)
+
+
+@pytest.mark.parametrize("friction", ["mean_fmep", "detailed"])
+def test_every_default_parameter_reaches_the_model(params, friction):
+    model = _model(params, friction=friction)
+    for name in DEFAULT_PARAMETERS[friction]:
+        d = parameter_directions(model, name)
+        assert d, name
+        if name.startswith("friction.") and friction == "detailed" and "chen_flynn" not in name:
+            # a per-cylinder friction constant: tied over the six cylinders
+            assert len(d) == 6, (name, d)
+
+
+def test_mean_fmep_constants_do_not_act_with_detailed_friction(params):
+    # the Chen-Flynn component only computes a comparison there (active = 0)
+    assert parameter_directions(_model(params, friction="detailed"),
+                                "friction.chen_flynn.alpha") == []
+
+
+def test_total_inertia_direction_keeps_the_split(params):
+    for shaft in ("two_mass", "chain"):
+        d = parameter_directions(_model(params, crankshaft=shaft), "crankshaft.total_inertia")
+        assert not any(p.startswith("turbo") for p, _, _ in d)
+        assert sum(w for _, _, w in d) == pytest.approx(1.0, rel=1e-12)
+        J = {p: w for p, _, w in d}
+        # weights proportional to the inertias: J_i / J_total
+        assert J["load_inertia"] == pytest.approx(params.value("crankshaft.brake_inertia")
+                                                  / params.value("crankshaft.total_inertia"))
+
+
+def test_cycle_end_crossings_by_linear_interpolation():
+    t = np.linspace(0.0, 0.1, 11)
+    phi = 4 * math.pi * 1.5 * t / 0.1  # 1.5 cycles in the chunk
+    out = _crossings(t, phi, 1, 5)
+    assert [k for k, _, _ in out] == [1]
+    k, i, f = out[0]
+    assert t[i] + f * (t[i + 1] - t[i]) == pytest.approx(0.1 / 1.5, rel=1e-12)
+    assert _crossings(t, phi, 2, 5) == []
+    assert _crossings(t, phi + 4 * math.pi, 2, 2) == [(2, *out[0][1:])]
+
+
+def test_unused_parameter_is_refused(params):
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+
+    sim = Simulation(params, ModelOptions(friction="mean_fmep"), SolverSettings())
+    with pytest.raises(SensitivityError, match="friction.oil.vogel.C"):
+        droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.1,
+                            load_profile=lambda t: 0.75, cycles=1,
+                            names=["friction.oil.vogel.C"], steady=_FakeSteady())
+
+
+class _FakeSteady:
+    """Just what the sensitivity needs before it integrates anything."""
+
+    fuel_per_cylinder_kg = 6e-5
+    speed_rpm = 1180.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("friction,names", [
+    ("mean_fmep", ["friction.study.torque_scale", "friction.chen_flynn.alpha",
+                   "crankshaft.total_inertia"]),
+    ("detailed", ["friction.oil.temperature", "friction.rings.stribeck.C",
+                  "friction.bearings.main.clearance"]),
+])
+def test_derivatives_match_central_differences(params, friction, names, monkeypatch):
+    """Two cycles of the 10 -> 75 % step, rtol 1e-7: every cycle's mean-speed derivative
+    against a central difference of two plain runs from the same (held) start, 2 %."""
+    from engine_model.analysis.cycles import cycle_table
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+    from engine_model.simulation.transient import run_transient
+
+    monkeypatch.setenv("ENGINE_MODEL_COMPILE", "1")
+    cycles = 2
+    sim = Simulation(params, ModelOptions(friction=friction),
+                     SolverSettings(compiled="auto", rtol=1e-7, atol=1e-9))
+    steady = sim.steady(1180.0, 0.10)
+    res = droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.10,
+                              load_profile=lambda t: 0.75, cycles=cycles, names=names,
+                              steady=steady)
+
+    def speeds(ps):
+        r = run_transient(sim.with_changes(parameters=ps), speed_rpm=1180.0, load_initial=0.10,
+                          load_profile=lambda t: 0.75, cycles=cycles, steady=steady,
+                          trace="none", log=lambda m: None)
+        return np.array([row["speed_rpm"] for row in cycle_table(r, ps)[:cycles]])
+
+    np.testing.assert_allclose(res.speeds_rpm, speeds(params), atol=2e-3)
+    for j, n in enumerate(names):
+        if n == "crankshaft.total_inertia":
+            keys = ("crankshaft.engine_inertia", "crankshaft.brake_inertia")
+            rel = 1e-2
+
+            def pert(sign, keys=keys, rel=rel):
+                ps = params
+                for k in keys:
+                    ps = ps.override(k, params.value(k) * (1 + sign * rel))
+                return ps
+            h = rel * params.value("crankshaft.total_inertia")
+        else:
+            v = params.value(n)
+            h = 2e-2 * abs(v)
+
+            def pert(sign, n=n, v=v, h=h):
+                return params.override(n, v + sign * h)
+        fd = (speeds(pert(+1)) - speeds(pert(-1))) / (2 * h)
+        np.testing.assert_allclose(res.speed_derivatives[:, j], fd, rtol=0.02,
+                                   err_msg=f"d speed / d {n}")
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--params", "friction.no_such_constant"], "friction.no_such_constant"),
+    (["--initial", "resolved"], "--initial resolved"),
+])
+def test_sensitivity_command_refuses_bad_input(argv, message, capsys, tmp_path):
+    from engine_model.cli import main
+
+    code = main(["sensitivity", "scenarios/load_increase_10_75.toml", "--out",
+                 str(tmp_path / "s"), *argv])
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_sensitivity_table_and_files(tmp_path):
+    """The JSON/CSV/plot writers on a hand-made result (no integration)."""
+    import csv
+    import json
+
+    from engine_model.output import writers
+    from engine_model.simulation.droop_sensitivity import DroopSensitivities
+    from engine_model.studies.sensitivity_run import (
+        plot_tornado,
+        ranking,
+        sensitivity_table,
+        write_csv,
+    )
+
+    res = DroopSensitivities(
+        outputs={"droop_max_rpm": 40.0, "droop_final_rpm": 38.0},
+        derivatives={"droop_max_rpm": {"a": 2.0, "b": -0.5},
+                     "droop_final_rpm": {"a": 1.9, "b": -0.1}},
+        parameters={"a": {"value": 1.0, "unit": "1"}, "b": {"value": 15.6, "unit": "kg m^2"}},
+        min_cycle=3, cycles=10, wall_time_s=1.0)
+    table = sensitivity_table(res, "x.toml")
+    p = table["outputs"]["droop_final_rpm"]["parameters"]
+    assert p["a"]["normalised"] == pytest.approx(1.9 * 1.0 / 38.0)
+    assert p["b"]["normalised"] == pytest.approx(-0.1 * 15.6 / 38.0)
+    assert p["b"]["derivative_unit"] == "rpm/(kg m^2)"
+    assert [n for n, _ in ranking(table)] == ["a", "b"]
+    writers.write_json(table, tmp_path / "s.json")
+    assert json.loads((tmp_path / "s.json").read_text())["minimum_speed_cycle"] == 3
+    write_csv(table, tmp_path / "s.csv")
+    rows = list(csv.DictReader(open(tmp_path / "s.csv")))
+    assert len(rows) == 4 and {r["parameter"] for r in rows} == {"a", "b"}
+    plot_tornado(table, tmp_path / "t.png")
+    assert (tmp_path / "t.png").stat().st_size > 1000
+
+
+def test_detailed_fuel_system_is_refused(params):
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+
+    sim = Simulation(params, ModelOptions(fuel_system="detailed"), SolverSettings())
+    with pytest.raises(SensitivityError, match="fuel_system"):
+        droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.1,
+                            load_profile=lambda t: 0.75, cycles=1, steady=_FakeSteady())

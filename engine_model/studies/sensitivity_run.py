@@ -17,6 +17,7 @@ import math
 import time
 from pathlib import Path
 
+from engine_model.analysis.droop import droop_outputs
 from engine_model.output import writers
 from engine_model.output.staging import Staging
 from engine_model.simulation import Simulation, SolverSettings
@@ -24,6 +25,20 @@ from engine_model.simulation.droop_sensitivity import OUTPUT_UNITS, droop_sensit
 
 #: outputs in the tornado plot
 TORNADO_OUTPUTS = ("droop_max_rpm", "droop_final_rpm")
+
+
+def add_recovery_time(res, speed_initial_rpm):
+    """Add ``recovery_time_s`` and its derivative to ``res`` (a DroopSensitivities): the end
+    of the last cycle k outside 1 % of the final speed (analysis.droop), whose derivative is
+    d t_k / dp of that cycle, valid while k stays the same (a perturbation that moves a cycle
+    across the band's edge makes it jump by a cycle)."""
+    out = droop_outputs(speed_initial_rpm, res.speeds_rpm, res.cycle_end_times)
+    k = out["recovery_cycles"]
+    res.outputs["recovery_time_s"] = out["recovery_time_s"]
+    res.derivatives["recovery_time_s"] = {
+        n: (float(res.end_time_derivatives[k - 1, j]) if k else 0.0)
+        for j, n in enumerate(res.parameters)}
+    return out
 
 
 def sensitivity_table(res, scenario_origin="", command=None):
@@ -103,6 +118,7 @@ def run_sensitivity(scenario, out, *, names=None, solver=None, method="auto", in
                                   load_profile=scenario.load_fraction, cycles=run.cycles,
                                   names=names, steady=steady, initial=initial, method=method,
                                   log=log)
+        add_recovery_time(res, steady.speed_rpm)
         table = sensitivity_table(res, scenario.origin, command)
         table["wall_time_total_s"] = round(time.perf_counter() - started, 3)
         table["steady_wall_time_s"] = round(float(steady.wall_time_s), 3)

@@ -194,3 +194,20 @@ def test_detailed_fuel_system_is_refused(params):
     with pytest.raises(SensitivityError, match="fuel_system"):
         droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.1,
                             load_profile=lambda t: 0.75, cycles=1, steady=_FakeSteady())
+
+
+def test_recovery_time_derivative_is_that_of_the_last_cycle_outside_the_band():
+    from engine_model.simulation.droop_sensitivity import DroopSensitivities
+    from engine_model.studies.sensitivity_run import add_recovery_time
+
+    # cycles 1-3 outside 1 % of the final 1140 rpm, 4-6 inside: recovery at the end of cycle 3
+    speeds = [1150.0, 1120.0, 1125.0, 1138.0, 1139.5, 1140.0]
+    ends = [0.1 * (k + 1) for k in range(6)]
+    dt = np.arange(12.0).reshape(6, 2)
+    res = DroopSensitivities({}, {}, {"a": {"value": 1.0, "unit": "1"},
+                                      "b": {"value": 2.0, "unit": "1"}}, 2, 6, 0.0,
+                             speeds_rpm=speeds, cycle_end_times=ends, end_time_derivatives=dt)
+    out = add_recovery_time(res, 1180.0)
+    assert out["recovery_cycles"] == 3
+    assert res.outputs["recovery_time_s"] == pytest.approx(0.3)
+    assert res.derivatives["recovery_time_s"] == {"a": 4.0, "b": 5.0}

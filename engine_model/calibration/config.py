@@ -7,7 +7,7 @@
     truth = "data/synthetic_truth.json"    # optional: true values (synthetic data) for the report
 
     [fit]
-    mode = "cylinder"                      # cylinder | engine (engine: not built yet)
+    mode = "cylinder"                      # cylinder | engine (docs/calibration.md)
     parameters = ["combustion.K", "combustion.K_prime", "combustion.act0", "heat_transfer.a",
                   "friction.chen_flynn.alpha", "friction.chen_flynn.beta", "friction.chen_flynn.gamma"]
     quantities = ["p_max", "p_max_angle", "imep", "fmep", "brake_torque", "air_flow"]  # optional
@@ -33,12 +33,14 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from engine_model.calibration import names as cnames
 from engine_model.calibration.cylinder_bed import OUTPUTS
-from engine_model.calibration.fit import DEFAULT_PARAMETERS, DEFAULT_SD, FitSetup
+from engine_model.calibration.engine_bed import ENGINE_OUTPUTS
+from engine_model.calibration.fit import DEFAULT_PARAMETERS, DEFAULT_SD, MODES, FitSetup
 from engine_model.parameters.errors import ConfigError, did_you_mean
 
-MODES = ("cylinder", "engine")
-MODES_BUILT = ("cylinder",)
+#: what each mode can fit
+MODE_OUTPUTS = {"cylinder": OUTPUTS, "engine": ENGINE_OUTPUTS}
 _TABLES = {"data": {"file", "truth"},
            "fit": {"mode", "parameters", "quantities", "max_evaluations", "workers", "multistart"},
            "start": None, "bounds": None, "sd": None}
@@ -102,23 +104,22 @@ def load_calibration_config(path, params) -> CalibrationConfig:
         hint = did_you_mean(str(mode), list(MODES))
         problems.append(f"{_where(path, 'fit.mode')} = {mode!r}: choose one of "
                         f"{', '.join(MODES)}" + (f" ({hint})" if hint else ""))
-    elif mode not in MODES_BUILT:
-        problems.append(f"{_where(path, 'fit.mode')} = {mode!r}: the whole-engine evaluation "
-                        "mode is not built yet; use 'cylinder'")
     names = fit.get("parameters", list(DEFAULT_PARAMETERS))
     known = params.names()
     for n in names:
-        if n not in known:
-            hint = did_you_mean(n, known)
-            problems.append(f"{_where(path, 'fit.parameters')}: {n!r} is not a parameter of the "
-                            "engine" + (f" ({hint})" if hint else ""))
+        why = cnames.problem(params, n)
+        if why:
+            hint = did_you_mean(cnames.split(n)[0], known) if cnames.split(n)[0] not in known else ""
+            problems.append(f"{_where(path, 'fit.parameters')}: {why}"
+                            + (f" ({hint})" if hint else ""))
     quantities = fit.get("quantities")
     if quantities is not None:
+        fittable = list(MODE_OUTPUTS.get(mode, OUTPUTS)) + ["pressure_trace"]
         for q in quantities:
-            if q not in OUTPUTS + ("pressure_trace",):
-                hint = did_you_mean(q, list(OUTPUTS) + ["pressure_trace"])
-                problems.append(f"{_where(path, 'fit.quantities')}: {q!r} cannot be fitted"
-                                + (f" ({hint})" if hint else ""))
+            if q not in fittable:
+                hint = did_you_mean(q, fittable)
+                problems.append(f"{_where(path, 'fit.quantities')}: {q!r} cannot be fitted in "
+                                f"{mode} mode" + (f" ({hint})" if hint else ""))
     start, bounds, sd = raw.get("start", {}), raw.get("bounds", {}), raw.get("sd", {})
     for n, v in start.items():
         if n not in names:
@@ -149,5 +150,6 @@ def load_calibration_config(path, params) -> CalibrationConfig:
                      bounds={n: tuple(v) for n, v in bounds.items()},
                      quantities=tuple(quantities) if quantities is not None else None,
                      sd=dict(sd), max_iterations=fit.get("max_evaluations", 30),
-                     workers=fit.get("workers", 1), multistart=fit.get("multistart", 1))
+                     workers=fit.get("workers", 1), multistart=fit.get("multistart", 1),
+                     mode=mode)
     return CalibrationConfig(path, data_file, truth, mode, setup)

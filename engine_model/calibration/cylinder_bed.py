@@ -35,8 +35,19 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from engine_model.calibration import names as cnames
+from engine_model.calibration.shooting import (
+    PointFailure,
+    closed_cycle_work,
+    cycle_integrator,
+    newton_periodic,
+    parabola_peak,
+    pressure_at,
+    start_vector,
+    state_derivative,
+    total_derivative,
+)
 from engine_model.core.flatten import flatten
-from engine_model.core.simulate import build_integrator
 from engine_model.crank import kinematics as kin
 from engine_model.engine.test_bed import single_cylinder
 from engine_model.friction import chen_flynn
@@ -59,10 +70,6 @@ OUTPUTS = ("p_max", "p_max_angle", "imep", "air_flow", "fmep", "brake_torque")
 #: the crank angle at t = 0 (rad from firing TDC): mid compression, valves shut, before
 #: injection (the test bed's quiet start)
 PHI_START = -math.pi / 2
-
-
-class PointFailure(RuntimeError):
-    """A point whose periodic cycle could not be found (integration or Newton failure)."""
 
 
 @dataclass
@@ -99,6 +106,9 @@ class CylinderTestBed:
     DAE, the Chen-Flynn constants enter Eq. 30.  ``points_per_cycle``: samples of the periodic
     cycle (1440: 0.5 deg CA; the peak is interpolated between them).
     """
+
+    outputs = OUTPUTS
+    mode = "cylinder"
 
     def __init__(self, params, fitted, *, points_per_cycle=1440, rtol=1e-8, atol=1e-10,
                  compiled="auto", newton_tol=1e-7, max_newton=12, warmup_cycles=4):
@@ -145,21 +155,12 @@ class CylinderTestBed:
             return self._by_period[key]
         dae, N = self.dae, self.N
         xn, zn = self.xn, self.zn
-        grid = np.linspace(0.0, period, N + 1)
-        F, _, _ = build_integrator(dae, grid, rtol=self.rtol, atol=self.atol,
-                                   max_num_steps=200000, compiled=self.compiled,
-                                   options={"fsens_err_con": True})
-        n_per, n_th = len(self.periodic), len(self.dae_paths)
-        xp = ca.MX.sym("xp", n_per)
-        th = ca.MX.sym("theta", n_th)
+        F, grid = cycle_integrator(dae, period, N, rtol=self.rtol, atol=self.atol,
+                                   compiled=self.compiled)
+        xp, x0 = start_vector(dae, self.periodic, xn)
+        th = ca.MX.sym("theta", len(self.dae_paths))
         # the point's boundary values, then the values of the held (not fitted) constants
         pb = ca.MX.sym("boundary", len(BOUNDARY) + len(self.held_paths))
-        x0 = [None] * len(dae.x_names)
-        for k, i in enumerate(self.periodic):
-            x0[i] = xp[k]
-        for i in self.acc:
-            x0[i] = ca.MX(dae.x0()[i] / xn[i])
-        x0 = ca.vertcat(*x0)
         # the DAE's free parameters in its own order: boundary values, then the fitted paths
         # (a name with several paths gets one symbol for all of them: the constants are tied)
         by_path = {p: pb[k] for k, (p, _) in enumerate(BOUNDARY)}
@@ -212,7 +213,8 @@ class CylinderTestBed:
         """(DAE constants, friction constants) from values by fitted name (SI), defaulting to
         the parameter set's."""
         v = self.params.value
-        th = np.array([values.get(n, v(n)) for n in self.dae_paths], dtype=float)
+        th = np.array([values.get(n, cnames.value(self.params, n)) for n in self.dae_paths],
+                      dtype=float)
         fr = {short: values.get(n, v(n)) for n, short in FRICTION.items()}
         return th, fr
 
@@ -238,41 +240,10 @@ class CylinderTestBed:
                 for _ in range(self.warmup_cycles):
                     r = np.array(plain(xs, th, pb)[0]).ravel()
                     xs = xs + r
-            history, it = [], 0
-            res = None
-            for it in range(1, self.max_newton + 1):
-                res = with_jac(xs, th, pb)
-                r = np.array(res[0]).ravel()
-                err = float(np.max(np.abs(r)))
-                history.append(err)
-                if log:
-                    log(f"  {point.name}: periodic Newton {it}: max scaled residual {err:.2e}")
-                if not np.isfinite(err):
-                    raise PointFailure(f"point '{point.name}': non-finite cycle residual")
-                if err < self.newton_tol:
-                    break
-                # the cycle map is known only to the integration tolerance: a residual that
-                # has stopped falling within 10 x the tolerance is that floor, not divergence
-                if len(history) > 1 and err < 10 * self.newton_tol and err > 0.5 * history[-2]:
-                    break
-                J = np.array(res[4])
-                n = len(self.periodic)
-                step = np.linalg.solve(J[:n, :n], -r)  # J holds dr/dx = M_x - I
-                # damped: a full step may leave the region where the cycle integrates
-                lam = 1.0
-                for _ in range(6):
-                    trial = xs + lam * step
-                    try:
-                        rt = np.array(plain(trial, th, pb)[0]).ravel()
-                        if np.all(np.isfinite(rt)) and np.max(np.abs(rt)) < 1.5 * err:
-                            break
-                    except RuntimeError:
-                        pass
-                    lam *= 0.5
-                xs = xs + lam * step
-            else:
-                raise PointFailure(f"point '{point.name}': periodic Newton did not converge in "
-                                   f"{self.max_newton} iterations (residual {history[-1]:.1e})")
+            xs, res, it, history = newton_periodic(plain, with_jac, xs, (th, pb),
+                                                   len(self.periodic), tol=self.newton_tol,
+                                                   max_iter=self.max_newton, name=point.name,
+                                                   log=log)
         except RuntimeError as err:
             if isinstance(err, PointFailure):
                 raise
@@ -290,9 +261,9 @@ class CylinderTestBed:
         J = np.array(res[4])
         # implicit function theorem: dx*/dtheta = -(M_x - I)^-1 M_theta, with J's first rows
         # dr/d(x, theta) = (M_x - I, M_theta)
-        dx = -np.linalg.solve(J[:n, :n], J[:n, n:])
-        dp_dth = J[n:n + N, :n] @ dx + J[n:n + N, n:]
-        dacc_dth = J[n + N:, :n] @ dx + J[n + N:, n:]
+        dx = state_derivative(J, n)
+        dp_dth = total_derivative(J, slice(n, n + N), n, dx)
+        dacc_dth = total_derivative(J, slice(n + N, None), n, dx)
         # full Jacobian columns in fitted order (friction names: zero for the cylinder)
         col = {name: j for j, name in enumerate(self.dae_paths)}
 
@@ -309,23 +280,12 @@ class CylinderTestBed:
         dphi = 4.0 * math.pi / N
         angle = PHI_START + speed * period * np.arange(1, N + 1) / N
         # peak: the parabola through the highest sample and its neighbours
-        i = int(np.argmax(p))
-        a, b, c = p[(i - 1) % N], p[i], p[(i + 1) % N]
-        da, db, dc = dp[(i - 1) % N], dp[i], dp[(i + 1) % N]
-        den = a - 2.0 * b + c
-        delta = 0.5 * (a - c) / den
-        ddelta = 0.5 * ((da - dc) * den - (a - c) * (da - 2.0 * db + dc)) / den ** 2
-        p_max = b - 0.25 * (a - c) * delta
-        dp_max = db - 0.25 * ((da - dc) * delta + (a - c) * ddelta)
+        i, delta, p_max, dp_max, ddelta = parabola_peak(p, dp)
         ang = angle[i] + delta * dphi
         ang = (ang + math.pi) % (4.0 * math.pi) - math.pi
         dang = ddelta * dphi
         # net indicated work over the closed periodic cycle (trapezoid in V, wrapping)
-        Vn = np.roll(V, -1)
-        pn = np.roll(p, -1)
-        W = float(np.sum(0.5 * (p + pn) * (Vn - V)))
-        dW = (0.5 * (Vn - V))[:, None] * dp + (0.5 * (Vn - V))[:, None] * np.roll(dp, -1, axis=0)
-        dW = dW.sum(axis=0)
+        W, dW = closed_cycle_work(p, V, dp)
         imep, dimep = W / self.V_d, dW / self.V_d
         k_in = [self.dae.x_names[i] for i in self.acc].index("inlet.mass_out")
         m_air = acc_end[k_in]
@@ -354,13 +314,7 @@ class CylinderTestBed:
     def pressure_at(self, evaluation: PointEvaluation, angles):
         """The cycle's pressure at ``angles`` (rad from firing TDC, within the cycle) and its
         Jacobian (linear interpolation between samples)."""
-        a, p, dp = evaluation.trace_angle, evaluation.trace_pressure, evaluation.trace_pressure_jacobian
-        angles = np.asarray(angles, dtype=float)
-        j = np.clip(np.searchsorted(a, angles) - 1, 0, len(a) - 2)
-        w = (angles - a[j]) / (a[j + 1] - a[j])
-        val = (1.0 - w) * p[j] + w * p[j + 1]
-        jac = (1.0 - w)[:, None] * dp[j] + w[:, None] * dp[j + 1]
-        return val, jac
+        return pressure_at(evaluation, angles)
 
 
 __all__ = [

@@ -29,7 +29,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize as so
 
+from engine_model.calibration import names as cnames
 from engine_model.calibration.cylinder_bed import OUTPUTS, CylinderTestBed, PointFailure
+from engine_model.calibration.engine_bed import EngineTestBed
 from engine_model.calibration.pressure_trace import load_pressure_trace
 from engine_model.parameters.errors import ConfigError
 
@@ -38,7 +40,13 @@ from engine_model.parameters.errors import ConfigError
 #: fmep 0.05 bar, air flow 1 %, brake torque 0.5 %; relative ones as a fraction
 DEFAULT_SD = {"p_max": 1.0e5, "p_max_angle": math.radians(0.3), "imep": 5.0e3, "fmep": 5.0e3,
               "air_flow": ("relative", 0.01), "brake_torque": ("relative", 0.005),
-              "pressure_trace": 0.5e5}
+              "pressure_trace": 0.5e5,
+              # fitted in engine mode only (in cylinder mode they are the boundaries):
+              # manifold pressures 1 %, temperatures 2 K (inlet) and 5 K (exhaust)
+              "boost_pressure": ("relative", 0.01), "boost_temperature": 2.0,
+              "exhaust_pressure": ("relative", 0.01), "exhaust_temperature": 5.0}
+#: evaluation modes: a cylinder between the measured manifold states, or the whole engine
+MODES = ("cylinder", "engine")
 #: the constants fitted when the setup names none (issue 14's default groups)
 DEFAULT_PARAMETERS = ("combustion.K", "combustion.K_prime", "combustion.act0", "heat_transfer.a",
                       "friction.chen_flynn.alpha", "friction.chen_flynn.beta",
@@ -65,6 +73,9 @@ class FitSetup:
     #: fits from this many starts (the first the given one, the others scattered by up to
     #: +-50 % around it, fixed seed); the lowest objective is kept
     multistart: int = 1
+    #: how a point is evaluated (:data:`MODES`): "cylinder" (:mod:`.cylinder_bed`) or
+    #: "engine" (the whole engine's steady state, :mod:`.engine_bed`)
+    mode: str = "cylinder"
 
 
 @dataclass
@@ -95,9 +106,18 @@ class FitResult:
 _BED = None
 
 
-def _init_worker(params, names, settings):
+def make_bed(params, names, mode="cylinder", **settings):
+    """The test bed of evaluation ``mode`` (:data:`MODES`) for the constants ``names``."""
+    if mode == "cylinder":
+        return CylinderTestBed(params, names, **settings)
+    if mode == "engine":
+        return EngineTestBed(params, names, **settings)
+    raise ConfigError([f"calibration: mode {mode!r}: choose one of {', '.join(MODES)}"])
+
+
+def _init_worker(params, names, settings, mode="cylinder"):
     global _BED
-    _BED = CylinderTestBed(params, names, **settings)
+    _BED = make_bed(params, names, mode, **settings)
 
 
 def _evaluate_remote(point, values, start):
@@ -110,10 +130,11 @@ def _evaluate_remote(point, values, start):
 class Evaluator:
     """Evaluates every point at given constants, in this process or in ``workers`` processes
     (each with its own test bed; the compiled code comes from the shared cache); remembers
-    each point's periodic state as the next evaluation's start."""
+    each point's periodic state as the next evaluation's start (in engine mode with its
+    cycle-map Jacobian: the next Newton's chord matrix)."""
 
-    def __init__(self, params, names, *, workers=1, **settings):
-        self.bed = CylinderTestBed(params, names, **settings)
+    def __init__(self, params, names, *, workers=1, mode="cylinder", **settings):
+        self.bed = make_bed(params, names, mode, **settings)
         self.starts = {}
         self.pool = None
         self.evaluations = 0
@@ -122,7 +143,7 @@ class Evaluator:
 
             self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
                                             initializer=_init_worker,
-                                            initargs=(params, list(names), settings))
+                                            initargs=(params, list(names), settings, mode))
 
     def __call__(self, points, values):
         self.evaluations += 1
@@ -139,7 +160,7 @@ class Evaluator:
             out = [f.result() for f in futures]
         for pt, ev in zip(points, out):
             if not isinstance(ev, Exception):
-                self.starts[pt.name] = ev.x_periodic
+                self.starts[pt.name] = ev.extra.get("warm_start", ev.x_periodic)
         return out
 
     def close(self):
@@ -179,11 +200,13 @@ class Problem:
     def __init__(self, data, setup: FitSetup, evaluator: Evaluator):
         self.data, self.setup, self.evaluator = data, setup, evaluator
         self.names = list(setup.parameters)
-        used = setup.quantities or tuple(q for q in OUTPUTS if q in data.quantities_present())
-        unknown = [q for q in used if q not in OUTPUTS and q != "pressure_trace"]
+        outputs = getattr(evaluator.bed, "outputs", OUTPUTS)
+        used = setup.quantities or tuple(q for q in outputs if q in data.quantities_present())
+        unknown = [q for q in used if q not in outputs and q != "pressure_trace"]
         if unknown:
-            raise ConfigError([f"calibration: quantity '{q}' cannot be fitted (choose from "
-                               f"{', '.join(OUTPUTS + ('pressure_trace',))})" for q in unknown])
+            raise ConfigError([f"calibration: quantity '{q}' cannot be fitted in "
+                               f"{getattr(evaluator.bed, 'mode', 'cylinder')} mode (choose from "
+                               f"{', '.join(outputs + ('pressure_trace',))})" for q in unknown])
         self.quantities = tuple(used)
         self.points = list(data.points)
         self.traces = {}
@@ -251,7 +274,7 @@ def fit(params, data, setup: FitSetup, *, log=print, bed_settings=None) -> FitRe
     import dataclasses
 
     rng = np.random.default_rng(1)
-    base = {n: float(setup.start.get(n, params.value(n))) for n in setup.parameters}
+    base = {n: float(setup.start.get(n, cnames.value(params, n))) for n in setup.parameters}
     best, tried = None, []
     for k in range(setup.multistart):
         start = base if k == 0 else {n: v * math.exp(rng.uniform(-0.4, 0.4))
@@ -270,16 +293,18 @@ def fit(params, data, setup: FitSetup, *, log=print, bed_settings=None) -> FitRe
 def _fit_once(params, data, setup: FitSetup, *, log=print, bed_settings=None) -> FitResult:
     started = _time.perf_counter()
     names = list(setup.parameters)
-    start = {n: float(setup.start.get(n, params.value(n))) for n in names}
+    cnames.check(params, names)
+    start = {n: float(setup.start.get(n, cnames.value(params, n))) for n in names}
     bounds_lo, bounds_hi = [], []
     for n in names:
-        lo, hi = setup.bounds.get(n, params[n].bounds)
+        lo, hi = setup.bounds.get(n, cnames.bounds(params, n))
         if start[n] <= 0:
             raise ConfigError([(f"calibration: start value of '{n}' = {start[n]!r} must be "
                                 "positive (the fit works in its logarithm)")])
         bounds_lo.append(math.log(max(lo, start[n] * 1e-6)))
         bounds_hi.append(math.log(hi) if math.isfinite(hi) else math.inf)
-    evaluator = Evaluator(params, names, workers=setup.workers, **(bed_settings or {}))
+    evaluator = Evaluator(params, names, workers=setup.workers, mode=setup.mode,
+                          **(bed_settings or {}))
     try:
         problem = Problem(data, setup, evaluator)
         x0 = np.array([math.log(start[n]) for n in names])

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from engine_model.calibration import names as cnames
 from engine_model.calibration.config import load_calibration_config
 from engine_model.calibration.fit import fit
 from engine_model.calibration.testbed_data import load_testbed_csv
@@ -25,7 +26,9 @@ from engine_model.parameters import load_parameter_set
 
 #: how each fitted quantity is shown in the figures: (unit, factor from SI)
 _SHOWN = {"p_max": ("bar", 1e-5), "p_max_angle": ("deg", 180.0 / math.pi), "imep": ("bar", 1e-5),
-          "fmep": ("bar", 1e-5), "brake_torque": ("N m", 1.0), "air_flow": ("kg/h", 3600.0)}
+          "fmep": ("bar", 1e-5), "brake_torque": ("N m", 1.0), "air_flow": ("kg/h", 3600.0),
+          "boost_pressure": ("bar", 1e-5), "boost_temperature": ("K", 1.0),
+          "exhaust_pressure": ("bar", 1e-5), "exhaust_temperature": ("K", 1.0)}
 
 
 def _json_number(v):
@@ -48,7 +51,7 @@ def calibration_report(result, params, truth=None, missing=None, mode="cylinder"
     """The content of ``calibration.json``."""
     out = {"mode": mode, "parameters": {}}
     for n in result.names:
-        leaf = params[n]
+        leaf = cnames.leaf(params, n)  # a table entry: the table's unit, bounds and grade
         entry = {"unit": leaf.unit, "grade_before": leaf.grade, "start": result.start[n],
                  "value": result.value[n], "std_error": result.std_error[n],
                  "ci95": list(result.ci95[n]), "bounds": list(leaf.bounds)}
@@ -148,7 +151,7 @@ def run_calibration(config_path, out, *, params=None, log=print):
             w.writerow([row[0], row[1]] + [f"{float(v):.10g}" for v in row[2:]])
     fitted = params
     for n, v in result.value.items():
-        fitted = fitted.override(n, v, origin="calibration")
+        fitted = cnames.override(fitted, n, v, origin="calibration")
     header = (f"Engine parameters calibrated by engine-model calibrate {Path(config_path).name}: "
               + ", ".join(f"{n} = {v:.6g}" for n, v in result.value.items()))
     (out / "calibrated.toml").write_text(fitted.to_toml(header=header))

@@ -156,9 +156,10 @@ def test_the_config_names_file_and_key_of_every_problem(tmp_path, params):
     assert "c.toml: fit.parameters: 'combustion.KK'" in msg and "combustion.K" in msg
     assert "c.toml: fit.quantitys: unknown key" in msg
     assert "c.toml: start.combustion.KK" in msg
-    cfg.write_text('[data]\nfile = "d.csv"\n[fit]\nmode = "engine"\n')
-    with pytest.raises(ConfigError, match="whole-engine evaluation mode is not built yet"):
-        load_calibration_config(cfg, params)
+    # engine mode takes the manifold states as outputs, the cylinder mode as boundaries
+    cfg.write_text('[data]\nfile = "d.csv"\n[fit]\nmode = "engine"\n'
+                   'quantities = ["exhaust_temperature"]\n')
+    assert load_calibration_config(cfg, params).setup.mode == "engine"
 
 
 def test_multistart_keeps_the_best_of_its_fits(analytic, params):

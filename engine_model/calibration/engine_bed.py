@@ -53,6 +53,7 @@ from engine_model.calibration.cylinder_bed import ALWAYS_FREE, OUTPUTS, PointEva
 from engine_model.calibration.shooting import (
     PointFailure,
     cycle_integrator,
+    ift_chord,
     newton_periodic,
     parabola_peak,
     pressure_at,
@@ -212,8 +213,13 @@ class EngineTestBed:
         plain = ca.Function("engine_cycle", [xp, th, fuel, pb], [r, outs])
         with_jac = ca.Function("engine_cycle_jac", [xp, th, fuel, pb],
                                [r, outs, ca.jacobian(outs, wrt)])
-        self._by_period[key] = (plain, with_jac)
-        return plain, with_jac
+        # derivatives along given directions only (the sensitivity chord of shooting.ift_chord:
+        # n_theta + 1 IDAS sensitivity directions instead of n + n_theta + 1)
+        S = ca.MX.sym("S", wrt.size1(), th.size1() + 1)
+        directional = ca.Function("engine_cycle_dir", [xp, th, fuel, pb, S],
+                                  [ca.jtimes(outs, wrt, S)])
+        self._by_period[key] = (plain, with_jac, directional)
+        return plain, with_jac, directional
 
     # ------------------------------------------------------------------ the point
     def speed(self, point):
@@ -327,29 +333,47 @@ class EngineTestBed:
                 xs, J0 = np.array(start["x"], dtype=float), start.get("J")
             else:
                 xs = np.array(start, dtype=float)
-            plain, with_jac = self._cycle_functions(period)
+            plain, with_jac, directional = self._cycle_functions(period)
+            args = (th, fuel, pb)
+            info = {}
             xs, res, it, history = newton_periodic(
-                plain, with_jac, xs, (th, fuel, pb), n, tol=self.newton_tol,
-                max_iter=self.max_newton, name=point.name, log=log, chord=True,
-                jacobian=J0, final_jacobian=derivatives, refresh=0.7)
+                plain, with_jac, xs, args, n, tol=self.newton_tol, max_iter=self.max_newton,
+                name=point.name, log=log, chord=True, jacobian=J0, final_jacobian=False,
+                refresh=0.7, info=info)
+            D = None
+            if derivatives:
+                if len(res) > 2:
+                    # Newton's last step had a fresh Jacobian: the theorem directly
+                    Jf = np.array(res[2])
+                    D = total_derivative(Jf, slice(n, None), n, state_derivative(Jf, n))
+                else:
+                    D = ift_chord(directional, xs, args, n, len(th) + 1, info["J"], log=log,
+                                  name=point.name)
+                if D is None:
+                    res = with_jac(xs, *args)
+                    Jf = np.array(res[2])
+                    info["J"] = Jf[:n, :n]
+                    D = total_derivative(Jf, slice(n, None), n, state_derivative(Jf, n))
         except RuntimeError as err:
             if isinstance(err, PointFailure):
                 raise
             raise PointFailure(f"point '{point.name}': engine cycle integration failed "
                                f"({str(err).strip().splitlines()[-1][:160]})") from err
-        return self._outputs(point, res, xs, fuel, dfuel, period, it, history, started)
+        # res[1] stacks the residual, the traces and the accumulators: the figures come from
+        # the latter two (D's rows)
+        return self._outputs(point, np.array(res[1]).ravel()[n:], D, info["J"], xs, fuel, dfuel,
+                             period, it, history, started)
 
-    def _outputs(self, point, res, xs, fuel, dfuel, period, it, history, started):
-        n, N = len(self.periodic), self.N
+    def _outputs(self, point, y, D, J_chord, xs, fuel, dfuel, period, it, history, started):
+        """The figures of the periodic cycle from the cycle function's outputs ``y`` and their
+        total derivatives ``D`` (rows: those outputs; columns: the DAE constants, then the
+        fuel; None: no derivatives)."""
+        N = self.N
         nc = len(self.cylinders)
-        y = np.array(res[1]).ravel()
-        has_jac = len(res) > 2
         names = self.fitted
         n_th = len(self.dae_paths)
+        has_jac = D is not None
         if has_jac:
-            J = np.array(res[2])
-            dx = state_derivative(J, n)
-            D = total_derivative(J, slice(n, None), n, dx)  # d outs / d (theta, fuel)
             # columns in fitted order; the full-load delivery through the fuel
             col = {name: j for j, name in enumerate(self.dae_paths)}
             Dn = np.zeros((D.shape[0], len(names)))
@@ -359,7 +383,6 @@ class EngineTestBed:
                 elif name == FUEL_FULL:
                     Dn[:, k] = D[:, n_th] * dfuel
         else:
-            J = None
             Dn = np.full((len(y), len(names)), np.nan)
         trace = lambda k: (y[k * N:(k + 1) * N], Dn[k * N:(k + 1) * N])
         dphi = 4.0 * math.pi / N
@@ -394,7 +417,7 @@ class EngineTestBed:
         p1, dp1 = trace(0)
         rel = (phi - self.offsets[0] + math.pi) % (4.0 * math.pi) - math.pi
         order = np.argsort(rel)
-        warm = {"x": xs, "J": None if J is None else J[:n, :n]}
+        warm = {"x": xs, "J": J_chord}
         ev = PointEvaluation({k: float(v) for k, v in outputs.items()},
                              {k: np.asarray(v, dtype=float) for k, v in jac.items()},
                              rel[order], p1[order], dp1[order], xs, it, history[-1],

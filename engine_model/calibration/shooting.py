@@ -36,7 +36,7 @@ class PointFailure(RuntimeError):
 
 def newton_periodic(plain, with_jac, xs, args, n, *, tol, max_iter, name="point", log=None,
                     chord=False, max_halvings=6, jacobian=None, final_jacobian=True,
-                    refresh=0.3):
+                    refresh=0.3, info=None):
     """Newton shooting from the scaled periodic state ``xs``; returns
     ``(xs, res, iterations, history)`` with ``res`` the outputs of ``with_jac`` at the
     returned state (the derivatives are taken there) and ``history`` the max scaled
@@ -49,7 +49,8 @@ def newton_periodic(plain, with_jac, xs, args, n, *, tol, max_iter, name="point"
     Steps are halved (up to ``max_halvings`` times) when a full one does not lower the
     residual: a full step may leave the region where the cycle integrates.  ``jacobian``: a
     first chord matrix ``M_x - I`` (a neighbouring solution's).  ``final_jacobian=False``
-    returns the plain cycle's outputs where Newton converged on one (no derivatives wanted).
+    returns the plain cycle's outputs where Newton converged on one (no derivatives wanted, or
+    wanted from :func:`ift_chord`); ``info`` (a dict) receives the last chord matrix as ``"J"``.
     The cycle map is
     known only to the integration tolerance: a residual within 10 x ``tol`` that has stopped
     falling is that floor and is accepted.  Raises :class:`PointFailure`.
@@ -91,6 +92,9 @@ def newton_periodic(plain, with_jac, xs, args, n, *, tol, max_iter, name="point"
             if not fresh and final_jacobian:
                 # the derivatives are wanted at this very state
                 res = with_jac(xs, *args)
+                J = np.array(res[-1])[:n, :n]
+            if info is not None:
+                info["J"] = J
             return xs, res, it, history
         step = np.linalg.solve(J, -r)
         lam = 1.0
@@ -113,6 +117,42 @@ def newton_periodic(plain, with_jac, xs, args, n, *, tol, max_iter, name="point"
             r_next = np.array(out_next[0]).ravel()
     raise PointFailure(f"point '{name}': periodic Newton did not converge in {max_iter} "
                           f"iterations (residual {history[-1]:.1e})")
+
+
+def ift_chord(directional, xs, args, n, m, J, *, rtol=1e-7, max_iter=15, log=None,
+              name="point"):
+    """The implicit-function-theorem derivatives without a new cycle-map Jacobian: solve
+    ``(M_x - I) dx = -M_theta`` by the chord iteration ``dx <- dx - J^-1 D(dx)`` with
+    ``D(dx) = (M_x - I) dx + M_theta``, the residual of the periodic state's sensitivity
+    equation, and ``J`` a neighbouring solution's ``M_x - I``.
+
+    ``directional(xs, *args, S)`` gives the directional derivatives of ``vertcat(r, outputs)``
+    along the columns of ``S`` = ``[dx; I_m]`` (one IDAS forward-sensitivity run with ``m``
+    directions instead of ``n + m``); at convergence its output rows are the total derivatives
+    ``y_x dx + y_theta``, returned as an array (rows: the outputs, columns: theta).  Converged:
+    every column's residual below ``rtol`` times that column's ``M_theta`` (the slow modes
+    amplify what is left by up to 1 / (1 - eigenvalue), about 1e3 for the walls).  Returns None
+    where it stalls (residual falling less than twofold) or runs out of iterations: the caller
+    takes a full Jacobian then."""
+    dx = np.zeros((n, m))
+    eye = np.eye(m)
+    scale = None
+    prev = math.inf
+    for k in range(1, max_iter + 1):
+        D = np.array(directional(xs, *args, np.vstack([dx, eye])))
+        Dr = D[:n]
+        if scale is None:
+            scale = np.maximum(np.max(np.abs(Dr), axis=0), 1e-300)  # |M_theta| per column
+        err = float(np.max(np.max(np.abs(Dr), axis=0) / scale))
+        if log:
+            log(f"  {name}: sensitivity chord {k}: relative residual {err:.1e}")
+        if err < rtol:
+            return D[n:]
+        if not math.isfinite(err) or (k > 2 and err > 0.5 * prev):
+            return None
+        prev = err
+        dx = dx - np.linalg.solve(J, Dr)
+    return None
 
 
 def cycle_integrator(dae, period, N, *, rtol, atol, compiled, max_num_steps=200000):
@@ -191,6 +231,6 @@ def pressure_at(evaluation, angles):
     return val, jac
 
 
-__all__ = ["PointFailure", "closed_cycle_work", "cycle_integrator", "newton_periodic",
+__all__ = ["PointFailure", "closed_cycle_work", "cycle_integrator", "ift_chord", "newton_periodic",
            "parabola_peak", "pressure_at", "start_vector", "state_derivative",
            "total_derivative"]

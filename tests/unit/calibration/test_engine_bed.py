@@ -20,6 +20,7 @@ from engine_model.calibration.config import load_calibration_config
 from engine_model.calibration.engine_bed import FUEL_FULL, EngineTestBed
 from engine_model.calibration.fit import default_sd
 from engine_model.calibration.shooting import (
+    ift_chord,
     newton_periodic,
     state_derivative,
     total_derivative,
@@ -51,14 +52,16 @@ def _toy_map():
     out = ca.vertcat(r, x[0] + x[1] ** 2)  # one output y = x0 + x1^2
     plain = ca.Function("toy_cycle", [x, th], [r, out])
     jac = ca.Function("toy_jac", [x, th], [r, out, ca.jacobian(out, ca.vertcat(x, th))])
-    return plain, jac
+    S = ca.SX.sym("S", 3, 1)
+    directional = ca.Function("toy_dir", [x, th, S], [ca.jtimes(out, ca.vertcat(x, th), S)])
+    return plain, jac, directional
 
 
 def test_newton_takes_the_slow_mode_and_the_ift_derivative_is_exact():
     """Newton shooting converges on a map whose slow mode a relaxation would need thousands of
     iterations for, and y's derivative by the implicit function theorem matches a central
     difference of the converged solutions."""
-    plain, jac = _toy_map()
+    plain, jac, _ = _toy_map()
     sols = {}
     for th in (1.0, 1.0 + 1e-6, 1.0 - 1e-6):
         xs, res, it, hist = newton_periodic(plain, jac, np.zeros(2), (th,), 2, tol=1e-13,
@@ -77,7 +80,7 @@ def test_newton_takes_the_slow_mode_and_the_ift_derivative_is_exact():
 def test_chord_newton_from_a_neighbours_jacobian_needs_no_new_one():
     """Started with a neighbouring solution's Jacobian, the chord iteration converges on plain
     cycles and, asked for no derivatives, never runs the sensitivity function."""
-    plain, jac = _toy_map()
+    plain, jac, _ = _toy_map()
     xs, res, _, _ = newton_periodic(plain, jac, np.zeros(2), (1.0,), 2, tol=1e-13, max_iter=30,
                                     chord=True)
     calls = []
@@ -90,6 +93,23 @@ def test_chord_newton_from_a_neighbours_jacobian_needs_no_new_one():
     _, res2, _, hist = newton_periodic(plain, counting, xs, (1.01,), 2, tol=1e-12, max_iter=30,
                                        chord=True, jacobian=J0, final_jacobian=False)
     assert not calls and hist[-1] < 1e-12 and len(res2) == 2
+
+
+def test_the_sensitivity_chord_gives_the_theorems_derivative_without_a_new_jacobian():
+    """At a new parameter value the chord iteration on the sensitivity equation, with the old
+    solution's M_x - I, gives the same total derivative as the fresh Jacobian."""
+    plain, jac, directional = _toy_map()
+    _, res, _, _ = newton_periodic(plain, jac, np.zeros(2), (1.0,), 2, tol=1e-13, max_iter=30,
+                                   chord=True)
+    J_old = np.array(res[-1])[:2, :2]
+    xs, res, _, _ = newton_periodic(plain, jac, np.zeros(2), (1.3,), 2, tol=1e-13, max_iter=30,
+                                    chord=True)
+    J = np.array(res[-1])
+    exact = total_derivative(J, slice(2, None), 2, state_derivative(J, 2))
+    D = ift_chord(directional, xs, (1.3,), 2, 1, J_old, rtol=1e-10)
+    assert D is not None
+    assert D.shape == exact.shape == (1, 1)
+    assert D[0, 0] == pytest.approx(exact[0, 0], rel=1e-8)
 
 
 # ----------------------------------------------------------------- names of table entries
@@ -177,11 +197,11 @@ def test_engine_mode_gradient_matches_central_differences(params):
     with pytest.MonkeyPatch.context() as mp:
         mp.delenv("ENGINE_MODEL_COMPILE", raising=False)
         names = ["combustion.K", "heat_transfer.a", "friction.chen_flynn.alpha"]
-        bed = EngineTestBed(params, names, rtol=1e-7, atol=1e-9, newton_tol=1e-7)
+        bed = EngineTestBed(params, names)
         pt = TestBedPoint(name="r1250", values={"speed": 1250 * RPM})
         base = bed.evaluate(pt)
         out = base.outputs
-        assert base.residual < 1e-6
+        assert base.residual < 10 * bed.newton_tol
         assert 1350.0 < out["brake_torque"] < 1700.0
         assert 0.0 < math.degrees(out["p_max_angle"]) < 20.0
         assert out["imep"] - out["fmep"] == pytest.approx(

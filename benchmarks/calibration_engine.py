@@ -46,11 +46,16 @@ from engine_model.studies.calibration_run import run_calibration
 QUANTITIES = ("brake_torque", "imep", "fmep", "p_max", "p_max_angle", "air_flow", "boost_pressure")
 
 
-def gradient(step=0.01):
+def gradient(step=0.01, newton_tol=None):
     params = load_parameter_set()
     names = list(DEFAULT_PARAMETERS)
     t0 = time.perf_counter()
     bed = EngineTestBed(params, names)
+    if newton_tol:
+        # the periodic solves of the differences closer to the cycle map's noise floor: a
+        # looser solve leaves the slow (wall) modes short of their change, which biases every
+        # difference low (measured: at 2e-5 all seven 0.1-1.1 % below the theorem's figure)
+        bed.newton_tol = newton_tol
     t_build = time.perf_counter() - t0
     pt = TestBedPoint(name="full_load_1250", values={"speed": 1250 * RPM})
     t0 = time.perf_counter()
@@ -117,10 +122,12 @@ def main(argv=None):
     ap.add_argument("--only", choices=("gradient", "rating"))
     ap.add_argument("--out", type=Path, default=HERE / "calibration_engine.json")
     ap.add_argument("--rating-dir", type=Path, default=Path("/tmp/calibration_rating"))
+    ap.add_argument("--newton-tol", type=float, default=None,
+                    help="periodic-condition tolerance of the gradient check (default: the bed's)")
     a = ap.parse_args(argv)
     res = {}
     if a.only in (None, "gradient"):
-        res["gradient"] = gradient()
+        res["gradient"] = gradient(newton_tol=a.newton_tol)
     if a.only in (None, "rating"):
         res["rating"] = rating(a.rating_dir)
     out = a.out if a.only is None else a.out.with_name(f"{a.out.stem}_{a.only}{a.out.suffix}")

@@ -113,12 +113,15 @@ class EngineTestBed:
 
     def __init__(self, params, fitted, *, options=None, points_per_cycle=720, rtol=1e-7,
                  atol=1e-9, compiled="auto", newton_tol=2e-5, max_newton=40,
-                 relax_cycles=12, relax_tol=2e-4, turbo_speedup=20.0):
+                 relax_cycles=12, relax_tol=2e-4, turbo_speedup=20.0, sensitivity_tol=5e-6):
         self.params = params
         self.fitted = list(fitted)
         self.options = ModelOptions() if options is None else options
         self.rtol, self.atol, self.compiled = rtol, atol, compiled
         self.newton_tol, self.max_newton = newton_tol, max_newton
+        # the sensitivity chord's tolerance (relative to M_theta): its noise floor is about
+        # 3e-6 at rtol 1e-7 (measured), tighter only costs steps that stall
+        self.sensitivity_tol = sensitivity_tol
         self.relax_cycles, self.relax_tol, self.turbo_speedup = relax_cycles, relax_tol, turbo_speedup
         self.N = int(points_per_cycle)
         cnames.check(params, self.fitted)
@@ -341,6 +344,7 @@ class EngineTestBed:
                 name=point.name, log=log, chord=True, jacobian=J0, final_jacobian=False,
                 refresh=0.7, info=info)
             D = None
+            sens = {}
             if derivatives:
                 if len(res) > 2:
                     # Newton's last step had a fresh Jacobian: the theorem directly
@@ -348,8 +352,9 @@ class EngineTestBed:
                     D = total_derivative(Jf, slice(n, None), n, state_derivative(Jf, n))
                 else:
                     D = ift_chord(directional, xs, args, n, len(th) + 1, info["J"], log=log,
-                                  name=point.name)
+                                  name=point.name, stats=sens, rtol=self.sensitivity_tol)
                 if D is None:
+                    sens["full_jacobian"] = True
                     res = with_jac(xs, *args)
                     Jf = np.array(res[2])
                     info["J"] = Jf[:n, :n]
@@ -361,8 +366,10 @@ class EngineTestBed:
                                f"({str(err).strip().splitlines()[-1][:160]})") from err
         # res[1] stacks the residual, the traces and the accumulators: the figures come from
         # the latter two (D's rows)
-        return self._outputs(point, np.array(res[1]).ravel()[n:], D, info["J"], xs, fuel, dfuel,
-                             period, it, history, started)
+        ev = self._outputs(point, np.array(res[1]).ravel()[n:], D, info["J"], xs, fuel, dfuel,
+                           period, it, history, started)
+        ev.extra["sensitivity_chord"] = sens
+        return ev
 
     def _outputs(self, point, y, D, J_chord, xs, fuel, dfuel, period, it, history, started):
         """The figures of the periodic cycle from the cycle function's outputs ``y`` and their

@@ -7,8 +7,10 @@ per sample of the fit window.  The unknowns are the logarithms of the constants 
 positive; a constant of 3e9 and one of 0.004 then take steps of the same kind), bounded by
 the parameter file's bounds.  The solver is SciPy's trust-region reflective least squares
 (``least_squares(method="trf")``, a Gauss-Newton / Levenberg-Marquardt step in a trust region
-with bounds) given the Jacobian from :class:`.cylinder_bed.CylinderTestBed` (IDAS
-sensitivities and the implicit function theorem, no finite differences).  A trial step where
+with bounds) given the Jacobian from the test bed of the setup's ``mode``:
+:class:`.cylinder_bed.CylinderTestBed` (one cylinder between the measured manifold states) or
+:class:`.engine_bed.EngineTestBed` (the whole engine's steady state), both by IDAS
+sensitivities and the implicit function theorem, no finite differences.  A trial step where
 a point's cycle fails returns non-finite residuals, which that solver rejects (it shrinks its
 trust region and tries again): the fit goes on.  A point that fails at the start is left out
 and reported.

@@ -74,8 +74,11 @@ def newton_periodic(plain, with_jac, xs, args, n, *, tol, max_iter, name="point"
         else:
             r, res = r_next, out_next
             e = float(np.max(np.abs(r)))
-            # the kept Jacobian no longer gives Newton's rate: a new one at this state
-            if math.isfinite(e) and e >= tol and history and e > refresh * history[-1]:
+            # the kept Jacobian no longer gives Newton's rate: a new one at this state (not at
+            # the integration's noise floor, which the test below accepts)
+            at_floor = history and e < 10 * tol and e > 0.5 * history[-1]
+            if (math.isfinite(e) and e >= tol and history and e > refresh * history[-1]
+                    and not at_floor):
                 res = with_jac(xs, *args)
                 r = np.array(res[0]).ravel()
                 J = np.array(res[-1])[:n, :n]
@@ -119,8 +122,8 @@ def newton_periodic(plain, with_jac, xs, args, n, *, tol, max_iter, name="point"
                           f"iterations (residual {history[-1]:.1e})")
 
 
-def ift_chord(directional, xs, args, n, m, J, *, rtol=1e-7, max_iter=15, log=None,
-              name="point"):
+def ift_chord(directional, xs, args, n, m, J, *, rtol=1e-7, floor=1e-4, max_iter=15, log=None,
+              name="point", stats=None):
     """The implicit-function-theorem derivatives without a new cycle-map Jacobian: solve
     ``(M_x - I) dx = -M_theta`` by the chord iteration ``dx <- dx - J^-1 D(dx)`` with
     ``D(dx) = (M_x - I) dx + M_theta``, the residual of the periodic state's sensitivity
@@ -131,9 +134,11 @@ def ift_chord(directional, xs, args, n, m, J, *, rtol=1e-7, max_iter=15, log=Non
     directions instead of ``n + m``); at convergence its output rows are the total derivatives
     ``y_x dx + y_theta``, returned as an array (rows: the outputs, columns: theta).  Converged:
     every column's residual below ``rtol`` times that column's ``M_theta`` (the slow modes
-    amplify what is left by up to 1 / (1 - eigenvalue), about 1e3 for the walls).  Returns None
-    where it stalls (residual falling less than twofold) or runs out of iterations: the caller
-    takes a full Jacobian then."""
+    amplify what is left by up to 1 / (1 - eigenvalue), about 1e3 for the walls).  The
+    sensitivities are known only to the integration tolerance: a residual below ``floor`` that
+    has stopped falling (less than twofold) is that floor, and accepted (a fresh Jacobian's
+    theorem would see the same noise).  Returns None where it stalls above ``floor`` or runs
+    out of iterations: the caller takes a full Jacobian then."""
     dx = np.zeros((n, m))
     eye = np.eye(m)
     scale = None
@@ -146,10 +151,14 @@ def ift_chord(directional, xs, args, n, m, J, *, rtol=1e-7, max_iter=15, log=Non
         err = float(np.max(np.max(np.abs(Dr), axis=0) / scale))
         if log:
             log(f"  {name}: sensitivity chord {k}: relative residual {err:.1e}")
+        if stats is not None:
+            stats.update(iterations=k, residual=err)
         if err < rtol:
             return D[n:]
-        if not math.isfinite(err) or (k > 2 and err > 0.5 * prev):
+        if not math.isfinite(err):
             return None
+        if k > 2 and err > 0.5 * prev:
+            return D[n:] if err < floor else None
         prev = err
         dx = dx - np.linalg.solve(J, Dr)
     return None

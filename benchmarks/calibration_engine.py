@@ -122,12 +122,14 @@ def main(argv=None):
     ap.add_argument("--only", choices=("gradient", "rating"))
     ap.add_argument("--out", type=Path, default=HERE / "calibration_engine.json")
     ap.add_argument("--rating-dir", type=Path, default=Path("/tmp/calibration_rating"))
+    ap.add_argument("--step", type=float, default=0.01,
+                    help="central-difference step in ln(constant) (default 0.01)")
     ap.add_argument("--newton-tol", type=float, default=None,
                     help="periodic-condition tolerance of the gradient check (default: the bed's)")
     a = ap.parse_args(argv)
     res = {}
     if a.only in (None, "gradient"):
-        res["gradient"] = gradient(newton_tol=a.newton_tol)
+        res["gradient"] = gradient(step=a.step, newton_tol=a.newton_tol)
     if a.only in (None, "rating"):
         res["rating"] = rating(a.rating_dir)
     out = a.out if a.only is None else a.out.with_name(f"{a.out.stem}_{a.only}{a.out.suffix}")

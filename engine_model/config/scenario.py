@@ -353,16 +353,24 @@ def load_scenario(path) -> Scenario:
     Raises :class:`ConfigError` with every problem found (scenario and engine file).
     """
     path = Path(path)
+    origin, text, raw = read_toml(path, "scenario")
+    return _build(raw, path, origin, key_lines(text), base_dir=path.resolve().parent)
+
+
+def read_toml(path, what):
+    """(display name, text, parsed table) of the TOML file ``path`` (a ``what`` file);
+    ConfigError naming the file when it cannot be read or is not valid TOML."""
+    path = Path(path)
     origin = _display_name(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError([f"{origin}: cannot read the scenario file ({exc})"]) from None
+        raise ConfigError([f"{origin}: cannot read the {what} file ({exc})"]) from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError([f"{origin}: not valid TOML: {exc}"]) from None
-    return _build(raw, path, origin, key_lines(text), base_dir=path.resolve().parent)
+    return origin, text, raw
 
 
 def _build(raw, path, origin, lines, base_dir, sets=(), set_overrides=None, set_origin="--set"):

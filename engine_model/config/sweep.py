@@ -32,14 +32,12 @@ from __future__ import annotations
 
 import itertools
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from engine_model.config.scenario import FIELDS, Scenario, apply_sets, load_scenario
+from engine_model.config.scenario import FIELDS, Scenario, apply_sets, load_scenario, read_toml
 from engine_model.parameters import SCHEMA
 from engine_model.parameters.errors import ConfigError, Problems, did_you_mean, key_lines, show
-from engine_model.parameters.formats import display_name
 
 TOP_LEVEL = ("description", "scenario", "base", "grid", "cases")
 CASE_KEYS = ("name", "set")
@@ -149,15 +147,7 @@ def _short(path, text):
 def load_sweep(path) -> Sweep:
     """Read and check a sweep file (module notes); raises ConfigError listing every problem."""
     path = Path(path)
-    origin = display_name(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError([f"{origin}: cannot read the sweep file ({exc})"]) from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{origin}: not valid TOML: {exc}"]) from None
+    origin, text, raw = read_toml(path, "sweep")
     P = Problems(origin, key_lines(text))
     for k in raw:
         if k not in TOP_LEVEL:

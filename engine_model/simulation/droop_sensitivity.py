@@ -67,6 +67,39 @@ _MEAN_FMEP = {"friction.chen_flynn.alpha": "alpha", "friction.chen_flynn.beta": 
               "friction.chen_flynn.gamma": "gamma", "friction.study.torque_scale": "torque_scale"}
 
 
+#: absolute tolerance of the forward-sensitivity states (d scaled state / d ln parameter) in
+#: IDAS's error test and Newton convergence test.  CasADi integrates forward sensitivities as
+#: an augmented DAE whose every component enters the error test; with the states' own atol the
+#: sensitivities drove the step size: one cycle, mean fmep, 5 parameters took 7639 steps
+#: against 3466 without sensitivities (6474 with the seeds scaled to relative changes).  At
+#: 1e-3 the sensitivities ride on the states' steps (3500 steps, 2.3x faster) and differ from
+#: the tightly controlled ones by 1.6e-5 (crank angle) and 5e-4 (largest of any state) of their
+#: size (2026-12-18); the whole transient is checked against central differences in
+#: benchmarks/sensitivity.py.  IDAS's own option for this (errconS) is not reachable through
+#: CasADi, which does not use IDAS's sensitivity module.
+SENSITIVITY_ATOL = 1e-3
+#: CasADi's batch of forward directions (its max_num_dir): abstolv fits one augmented DAE
+_MAX_DIRECTIONS = 64
+
+
+def sensitivity_integrator_options(nx, nz, nd, atol):
+    """IDAS options of the forward-sensitivity integrator (``nd`` directions).
+
+    ``second_order_correction`` off: the Newton matrix of the augmented DAE is block-diagonal
+    (the states' Jacobian in every block; the coupling blocks are the model's second
+    derivatives, which the compiled path does not evaluate, see
+    :data:`engine_model.core.compiled.EXACT_SECOND_DERIVATIVES`): measured 2x faster, the same
+    sensitivities.  ``abstolv``: :data:`SENSITIVITY_ATOL` on the sensitivity components
+    (ordered x, its nd sensitivities, z, its nd sensitivities).
+    """
+    opts = {"second_order_correction": False}
+    if 0 < nd <= _MAX_DIRECTIONS:
+        tol = ([atol] * nx + [SENSITIVITY_ATOL] * (nx * nd) + [atol] * nz
+               + [SENSITIVITY_ATOL] * (nz * nd))
+        opts["augmented_options"] = {"abstolv": tol}
+    return opts
+
+
 class SensitivityError(ValueError):
     """A parameter that the chosen models do not use, or a run that cannot be differentiated."""
 
@@ -194,17 +227,26 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     dae = start.dae
     solver = sim.solver
     local = np.linspace(0.0, start.period, solver.points_per_cycle)
-    F, xn, zn = build_integrator(dae, local, rtol=solver.rtol, atol=solver.atol,
-                                 max_num_steps=solver.max_steps_per_cycle,
-                                 compiled=solver.compiled,
-                                 options={**solver.integrator_options(), "fsens_err_con": True})
-    nx, npar, nd = len(dae.x_names), len(dae.p_names), len(names)
+    nx, nz, npar, nd = len(dae.x_names), len(dae.z_names), len(dae.p_names), len(names)
     N = local.size - 1
-    # seeds of the DAE parameters: one column per name
+    # seeds of the DAE parameters: one column per name, each scaled by its parameter's size
+    # (a relative change), so that every sensitivity state is of the order of its state
     Sp = np.zeros((npar, nd))
+    p_ref = np.asarray(dae.p0(), dtype=float).ravel()
+    seed_scale = np.ones(nd)
     for j, n in enumerate(names):
         for path, pn, w in directions[n]:
             Sp[dae.p_names.index(f"{path}.{pn}"), j] += w
+        rows = np.nonzero(Sp[:, j])[0]
+        size = abs(float(np.dot(Sp[rows, j], p_ref[rows]) / np.sum(Sp[rows, j])))
+        seed_scale[j] = size if size > 0 and np.isfinite(size) else 1.0
+        Sp[:, j] *= seed_scale[j]
+    F, xn, zn = build_integrator(dae, local, rtol=solver.rtol, atol=solver.atol,
+                                 max_num_steps=solver.max_steps_per_cycle,
+                                 compiled=solver.compiled,
+                                 options={**solver.integrator_options(),
+                                          **sensitivity_integrator_options(nx, nz, nd,
+                                                                           solver.atol)})
     ix_phi, ix_w = dae.x_names.index("crank.phi"), dae.x_names.index("crank.w")
     x0s = ca.MX.sym("x0", nx)
     z0s = ca.MX.sym("z0", len(dae.z_names))
@@ -251,7 +293,7 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     if k_next <= cycles:
         raise SensitivityError(f"the run reached only {k_next - 1} of {cycles} cycles")
     times = np.array([e[0] for e in ends])
-    dtimes = np.array([e[1] for e in ends])
+    dtimes = np.array([e[1] for e in ends]) / seed_scale  # per unit of each parameter (SI)
     dt = np.diff(times)
     speeds = 4 * math.pi / dt  # rad/s
     dspeeds = -4 * math.pi * (dtimes[1:] - dtimes[:-1]) / dt[:, None] ** 2

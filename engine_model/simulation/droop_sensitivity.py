@@ -126,6 +126,11 @@ class DroopSensitivities:
     #: d t_k / d parameter [s / SI], (cycles, parameters), t_k the end of cycle k
     end_time_derivatives: np.ndarray | None = None
     stats: dict = field(default_factory=dict)
+    #: the DAE parameters the run kept symbolic (component path . parameter): the same
+    #: ``free`` given to :func:`.transient.run_transient` builds the same DAE, so a plain run
+    #: beside this one (another parameter value from the same held start) uses the same
+    #: compiled residual
+    free_parameters: list = field(default_factory=list)
 
     def normalised(self, output, name):
         """Percent change of ``output`` per percent change of ``name`` (SI values)."""
@@ -277,4 +282,4 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     return DroopSensitivities(outputs, derivatives, params, kmin + 1, cycles,
                               _time.perf_counter() - started, "forward", initial,
                               list(speeds / RPM), dspeeds / RPM, list(times[1:]),
-                              dtimes[1:], {"chunks": n_chunks})
+                              dtimes[1:], {"chunks": n_chunks}, free_parameters=list(free))

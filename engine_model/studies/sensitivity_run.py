@@ -8,7 +8,8 @@ Scenario -> steady start -> :func:`engine_model.simulation.droop_sensitivity.dro
   ``normalised`` = percent change of the output per percent change of the parameter (both
   in SI: the oil temperature in K);
 * ``sensitivities.csv``: the same, one row per output and parameter;
-* ``tornado.png``: the normalised sensitivities of the droops, largest first.
+* ``tornado.png``: the normalised sensitivities of the droops, largest first
+  (:func:`tornado_figure`, which a notebook can show directly).
 """
 from __future__ import annotations
 
@@ -77,11 +78,11 @@ def write_csv(table, path):
                             f"{p['normalised']:.6g}"])
 
 
-def plot_tornado(table, path, title=""):
-    """Horizontal bars of the normalised sensitivities of the droops, largest on top."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+def tornado_figure(table, title=""):
+    """The tornado plot as a matplotlib Figure (the caller shows, saves or closes it):
+    horizontal bars of the normalised sensitivities of the droops (:data:`TORNADO_OUTPUTS`),
+    one panel each, largest on top.  ``table``: the :func:`sensitivity_table` dictionary.
+    Leaves the matplotlib backend as it is (a notebook keeps its inline figures)."""
     import matplotlib.pyplot as plt
 
     outs = [o for o in TORNADO_OUTPUTS if o in table["outputs"]]
@@ -99,6 +100,17 @@ def plot_tornado(table, path, title=""):
         ax.grid(axis="x", alpha=0.3)
     fig.suptitle(title or "sensitivity of the speed droop")
     fig.tight_layout()
+    return fig
+
+
+def plot_tornado(table, path, title=""):
+    """:func:`tornado_figure` written to ``path`` (PNG, off-screen)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = tornado_figure(table, title)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

@@ -8,6 +8,11 @@ tests, so a ``python3`` kernel spec installed elsewhere (another environment)
 cannot be picked up by mistake.  ``PYTHONPATH`` is passed on with its entries
 made absolute, and the repository root is appended, so ``engine_model`` imports
 in the kernel whether it is installed (``pip install -e .``) or not.
+
+Shortened form: the kernel gets ``ENGINE_MODEL_NOTEBOOK_SHORT=1`` (:data:`SHORT_ENV`).  A
+notebook whose full form is too long for the suite reads it and runs a stated shorter
+version of the same cells (fewer cycles, parameters or points); run by hand, without the
+variable, it runs in full.  Notebooks that do not read it are unaffected.
 """
 import os
 import re
@@ -39,14 +44,21 @@ def _ids(paths):
 
 #: notebooks that run compiled model code (from the suite's shared compile cache,
 #: tests/conftest.py): the calibration's sensitivity cycles cost about 20 times more in
-#: CasADi's virtual machine, which the suite otherwise uses
-COMPILED_NOTEBOOKS = {"calibration.ipynb"}
+#: CasADi's virtual machine, which the suite otherwise uses; the droop sensitivities' two
+#: shortened cycles take about 160 s there against about 20 s compiled.  droop_sensitivity
+#: (shortened) measured 2026-12-18 on 2 cores, load about 1.5: 53 s with a warm cache, 151 s
+#: cold: four compiles, two of them the detailed-friction steady model's, which the headline
+#: runs (tests/runs, collected after this) find in the cache instead of compiling them
+COMPILED_NOTEBOOKS = {"calibration.ipynb", "droop_sensitivity.ipynb"}
+#: set in every notebook's kernel: run the shortened form (module notes)
+SHORT_ENV = "ENGINE_MODEL_NOTEBOOK_SHORT"
 
 
 def _kernel_environment(name=""):
     env = dict(os.environ)
     if name in COMPILED_NOTEBOOKS:
         env.pop("ENGINE_MODEL_COMPILE", None)
+    env[SHORT_ENV] = "1"
     env["MPLBACKEND"] = "Agg"
     entries = [os.path.abspath(p) for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     if str(REPO) not in entries:

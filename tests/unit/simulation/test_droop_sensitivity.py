@@ -162,6 +162,7 @@ def test_sensitivity_table_and_files(tmp_path):
         plot_tornado,
         ranking,
         sensitivity_table,
+        tornado_figure,
         write_csv,
     )
 
@@ -184,6 +185,17 @@ def test_sensitivity_table_and_files(tmp_path):
     assert len(rows) == 4 and {r["parameter"] for r in rows} == {"a", "b"}
     plot_tornado(table, tmp_path / "t.png")
     assert (tmp_path / "t.png").stat().st_size > 1000
+    # the figure itself (what the notebook shows): one panel per droop, one bar per parameter,
+    # the largest |normalised| on top
+    import matplotlib.pyplot as plt
+
+    fig = tornado_figure(table)
+    try:
+        assert [len(ax.patches) for ax in fig.axes] == [2, 2]
+        labels = [t.get_text() for t in fig.axes[1].get_yticklabels()]
+        assert labels == ["b", "a"]
+    finally:
+        plt.close(fig)
 
 
 def test_detailed_fuel_system_is_refused(params):

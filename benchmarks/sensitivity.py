@@ -2,13 +2,18 @@
 their cost as a multiple of one plain run (issue 15, acceptance 1-3).
 
     python benchmarks/sensitivity.py [--cycles 120] [--friction mean_fmep,detailed]
-                                     [--names a,b,...] [--rel-step 0.02] [--out FILE]
+                                     [--names a,b,...] [--rel-step 0.02] [--workers 2]
+                                     [--richardson a,b,...] [--out FILE]
 
 Per friction model: the steady start at 10 % load (held for every run), one plain run
 (compiled, no trace), the sensitivities of every default parameter (IDAS forward
 sensitivities through every cycle), and for each parameter two plain runs at value x (1 +- h)
 from the same start; central difference of ``droop_max_rpm`` and ``droop_final_rpm`` against
-the sensitivity.  Tolerances rtol 1e-7 / atol 1e-9 for all of them (the differences need
+the sensitivity.  For the parameters named by ``--richardson`` (default: those the oil's
+viscosity depends on exponentially, whose 2 % central difference carries a curvature error of a
+few percent) the difference is Richardson-extrapolated from steps h and h/2,
+(4 D(h/2) - D(h)) / 3, which cancels the h^2 term (four runs).  The finite-difference runs go
+to ``--workers`` processes after the timed runs (plain and sensitivity, alone).  Tolerances rtol 1e-7 / atol 1e-9 for all of them (the differences need
 it).  Prints a table, writes JSON (default benchmarks/sensitivity.json) after every parameter.
 Wall times are only meaningful with the machine to itself; the ratio sensitivity / plain run
 is measured within one run.
@@ -16,6 +21,7 @@ is measured within one run.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
 import json
 import math
 import sys
@@ -33,7 +39,10 @@ from engine_model.analysis.cycles import cycle_table
 from engine_model.engine.options import ModelOptions
 from engine_model.parameters import load_parameter_set
 from engine_model.simulation import Simulation, SolverSettings
-from engine_model.simulation.droop_sensitivity import DEFAULT_PARAMETERS, droop_sensitivities
+from engine_model.simulation.droop_sensitivity import (
+    DEFAULT_PARAMETERS,
+    droop_sensitivities,
+)
 from engine_model.simulation.transient import run_transient
 
 SPEED, LOAD_FROM, LOAD_TO = 1180.0, 0.10, 0.75
@@ -61,6 +70,23 @@ def perturbed(params, name, sign, rel):
     return params.override(name, v * (1 + sign * rel)), rel * abs(v)
 
 
+RICHARDSON_DEFAULT = ("friction.oil.temperature", "friction.oil.vogel.C",
+                      "friction.oil.vogel.theta1", "friction.oil.vogel.theta2")
+
+
+def _fd_run(job):
+    """One perturbed plain run in a worker process: (name, sign, rel) -> outputs."""
+    friction, cycles, name, sign, rel = job
+    params = load_parameter_set()
+    sim = Simulation(params, ModelOptions(friction=friction), SOLVER)
+    steady = sim.steady(SPEED, LOAD_FROM)  # the same start: from the steady-state cache
+    out, wall = plain(sim, perturbed(params, name, sign, rel)[0], steady, cycles)
+    return job, out, wall
+
+
+SOLVER = SolverSettings(compiled="auto", rtol=1e-7, atol=1e-9)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=120)
@@ -68,12 +94,16 @@ def main(argv=None):
     ap.add_argument("--names", default=None, help="parameters (default: the model's default set)")
     ap.add_argument("--rel-step", type=float, default=0.02)
     ap.add_argument("--no-fd", action="store_true", help="sensitivities and costs only")
+    ap.add_argument("--workers", type=int, default=2, help="processes for the difference runs")
+    ap.add_argument("--richardson", default=",".join(RICHARDSON_DEFAULT),
+                    help="parameters whose difference is extrapolated from steps h and h/2")
     ap.add_argument("--out", type=Path, default=HERE / "sensitivity.json")
     a = ap.parse_args(argv)
     params = load_parameter_set()
-    solver = SolverSettings(compiled="auto", rtol=1e-7, atol=1e-9)
+    solver = SOLVER
+    richardson = set(filter(None, a.richardson.split(",")))
     report = {"cycles": a.cycles, "rtol": solver.rtol, "atol": solver.atol,
-              "rel_step": a.rel_step, "cases": {}}
+              "rel_step": a.rel_step, "richardson": sorted(richardson), "cases": {}}
     for friction in a.friction.split(","):
         sim = Simulation(params, ModelOptions(friction=friction), solver)
         names = a.names.split(",") if a.names else list(DEFAULT_PARAMETERS[friction])
@@ -97,21 +127,37 @@ def main(argv=None):
         print(f"[{friction}] sensitivities of {len(names)} parameters: {wall_sens:.1f} s = "
               f"{wall_sens / wall_plain:.2f} plain runs", flush=True)
         report["cases"][friction] = case
+        fd = {}
+        if not a.no_fd:
+            jobs = []
+            for n in names:
+                steps = (a.rel_step, a.rel_step / 2) if n in richardson else (a.rel_step,)
+                jobs += [(friction, a.cycles, n, sign, h) for h in steps for sign in (+1, -1)]
+            t0 = time.perf_counter()
+            with cf.ProcessPoolExecutor(a.workers) as pool:
+                for job, out, _wall in pool.map(_fd_run, jobs):
+                    fd[job[2:]] = out
+            print(f"[{friction}] {len(jobs)} difference runs on {a.workers} workers: "
+                  f"{time.perf_counter() - t0:.0f} s", flush=True)
         for n in names:
             entry = {"value": res.parameters[n]["value"], "unit": res.parameters[n]["unit"]}
             for o in OUTPUTS:
                 entry[o] = {"derivative": res.derivatives[o][n],
                             "normalised": res.normalised(o, n)}
             if not a.no_fd:
-                up, _ = plain(sim, perturbed(params, n, +1, a.rel_step)[0], steady, a.cycles)
-                dn, _ = plain(sim, perturbed(params, n, -1, a.rel_step)[0], steady, a.cycles)
-                h = perturbed(params, n, +1, a.rel_step)[1]
+                steps = (a.rel_step, a.rel_step / 2) if n in richardson else (a.rel_step,)
                 for o in OUTPUTS:
-                    fd = (up[o] - dn[o]) / (2 * h)
+                    ds = []
+                    for h_rel in steps:
+                        h = perturbed(params, n, +1, h_rel)[1]
+                        ds.append((fd[(n, +1, h_rel)][o] - fd[(n, -1, h_rel)][o]) / (2 * h))
+                    d_fd = ds[0] if len(ds) == 1 else (4 * ds[1] - ds[0]) / 3
                     d = entry[o]["derivative"]
-                    entry[o]["central_difference"] = fd
-                    entry[o]["relative_error"] = abs(d - fd) / abs(fd) if fd else math.inf
-                    entry[o]["min_cycles_fd"] = [up["min_cycle"], dn["min_cycle"]]
+                    entry[o]["central_difference"] = d_fd
+                    entry[o]["central_differences_by_step"] = dict(zip(map(str, steps), ds))
+                    entry[o]["relative_error"] = abs(d - d_fd) / abs(d_fd) if d_fd else math.inf
+                    entry[o]["min_cycles_fd"] = [fd[(n, s_, h_)]["min_cycle"]
+                                                 for h_ in steps for s_ in (+1, -1)]
             case["parameters"][n] = entry
             shown = "  ".join(
                 f"{o}: {entry[o]['derivative']:+.4g} (norm {entry[o]['normalised']:+.3g}"

@@ -169,8 +169,14 @@ def cycle_integrator(dae, period, N, *, rtol, atol, compiled, max_num_steps=2000
     and error-controlled forward sensitivities (the derivatives are results here, not only a
     Newton matrix); returns (integrator, grid)."""
     grid = np.linspace(0.0, period, N + 1)
+    # second_order_correction off: CasADi's Newton matrix of the augmented sensitivity DAE is
+    # then block-diagonal; the coupling blocks it would add are the model's second derivatives,
+    # which the compiled path supplies as zeros anyway (core.compiled.EXACT_SECOND_DERIVATIVES),
+    # so the correction only cost evaluations.  The sensitivities converge to the same values
+    # (they are still in the error test: CasADi integrates them as states of one DAE)
     F, _, _ = build_integrator(dae, grid, rtol=rtol, atol=atol, max_num_steps=max_num_steps,
-                               compiled=compiled, options={"fsens_err_con": True})
+                               compiled=compiled,
+                               options={"fsens_err_con": True, "second_order_correction": False})
     return F, grid
 
 

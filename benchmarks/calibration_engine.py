@@ -46,11 +46,20 @@ from engine_model.studies.calibration_run import run_calibration
 QUANTITIES = ("brake_torque", "imep", "fmep", "p_max", "p_max_angle", "air_flow", "boost_pressure")
 
 
-def gradient(step=0.01, newton_tol=None):
+def gradient(step=0.01, newton_tol=None, rtol=None, atol=None, steps=None):
+    """The check at one step (``step``) or, with ``steps`` (two or more, ascending), the
+    differences at each and the Richardson extrapolation of the two smallest,
+    (r^2 D(h1) - D(h2)) / (r^2 - 1) with r = h2 / h1 (the h^2 term of the central difference
+    cancelled); the relative error is then against the extrapolation."""
     params = load_parameter_set()
     names = list(DEFAULT_PARAMETERS)
+    steps = sorted(steps) if steps else [step]
     t0 = time.perf_counter()
-    bed = EngineTestBed(params, names)
+    tols = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v}
+    bed = EngineTestBed(params, names, **tols)
+    if rtol:
+        # the sensitivity chord's floor is about 30-50 x rtol (the bed's 5e-6 at 1e-7)
+        bed.sensitivity_tol = 50 * rtol
     if newton_tol:
         # the periodic solves of the differences closer to the cycle map's noise floor: a
         # looser solve leaves the slow (wall) modes short of their change, which biases every
@@ -80,22 +89,34 @@ def gradient(step=0.01, newton_tol=None):
     warm = base.extra["warm_start"]
     t_warm = time.perf_counter() - t0
     for k, n in enumerate(names):
-        f = []
-        for sign in (1, -1):
-            v = dict(values)
-            v[n] *= math.exp(sign * step)
-            t1 = time.perf_counter()
-            ev = bed.evaluate(pt, v, start=warm, derivatives=False)
-            fd_times.append(time.perf_counter() - t1)
-            f.append(objective(ev))
-        fd = (f[0] - f[1]) / (2 * step)
+        by_step = {}
+        for h in steps:
+            f = []
+            for sign in (1, -1):
+                v = dict(values)
+                v[n] *= math.exp(sign * h)
+                t1 = time.perf_counter()
+                ev = bed.evaluate(pt, v, start=warm, derivatives=False)
+                fd_times.append(time.perf_counter() - t1)
+                f.append(objective(ev))
+            by_step[h] = (f[0] - f[1]) / (2 * h)
+        if len(steps) == 1:
+            fd = by_step[steps[0]]
+        else:
+            h1, h2 = steps[0], steps[1]
+            r2 = (h2 / h1) ** 2
+            fd = (r2 * by_step[h1] - by_step[h2]) / (r2 - 1)
         rel = (grad[k] - fd) / fd if fd else math.nan
         rows.append({"parameter": n, "ift": float(grad[k]), "central_difference": float(fd),
+                     "central_differences_by_step": {str(h): float(d) for h, d in by_step.items()},
                      "relative_error": float(rel)})
-        print(f"{n:30s} IFT {grad[k]: .6e}  FD {fd: .6e}  rel {rel: .2e}", flush=True)
+        print(f"{n:30s} IFT {grad[k]: .6e}  FD {fd: .6e}  rel {rel: .2e}  by step "
+              + ", ".join(f"{h}: {d: .6e}" for h, d in by_step.items()), flush=True)
     return {"point": "1250 rpm, full-load fuel "
                      f"{base.extra['fuel_per_cycle'] * 1e6:.2f} mg per cylinder and cycle",
-            "quantities": list(QUANTITIES), "step_ln": step, "rows": rows,
+            "quantities": list(QUANTITIES), "steps_ln": steps,
+            "difference": "central" if len(steps) == 1 else "Richardson of the two smallest steps",
+            "rows": rows,
             "max_relative_error": max(abs(r["relative_error"]) for r in rows),
             "outputs": out, "newton_iterations": base.newton_iterations,
             "newton_history": base.extra["newton_history"],
@@ -103,6 +124,7 @@ def gradient(step=0.01, newton_tol=None):
             "build_s": t_build, "relax_s": t_relax, "evaluation_with_gradient_s": t_base,
             "fd_evaluation_s": {"mean": float(np.mean(fd_times)), "max": float(np.max(fd_times))},
             "settings": {"rtol": bed.rtol, "atol": bed.atol, "newton_tol": bed.newton_tol,
+                         "sensitivity_tol": bed.sensitivity_tol,
                          "points_per_cycle": bed.N}, "warm_s": t_warm}
 
 
@@ -126,10 +148,17 @@ def main(argv=None):
                     help="central-difference step in ln(constant) (default 0.01)")
     ap.add_argument("--newton-tol", type=float, default=None,
                     help="periodic-condition tolerance of the gradient check (default: the bed's)")
+    ap.add_argument("--steps", default=None,
+                    help="several steps in ln(constant), e.g. 0.01,0.02: Richardson of the two "
+                         "smallest")
+    ap.add_argument("--rtol", type=float, default=None, help="IDAS rtol (default: the bed's)")
+    ap.add_argument("--atol", type=float, default=None, help="IDAS atol (default: the bed's)")
     a = ap.parse_args(argv)
     res = {}
     if a.only in (None, "gradient"):
-        res["gradient"] = gradient(step=a.step, newton_tol=a.newton_tol)
+        steps = [float(h) for h in a.steps.split(",")] if a.steps else None
+        res["gradient"] = gradient(step=a.step, newton_tol=a.newton_tol, rtol=a.rtol,
+                                   atol=a.atol, steps=steps)
     if a.only in (None, "rating"):
         res["rating"] = rating(a.rating_dir)
     out = a.out if a.only is None else a.out.with_name(f"{a.out.stem}_{a.only}{a.out.suffix}")

@@ -149,6 +149,10 @@ def _parser():
     e.add_argument("--initial", choices=("held", "resolved"), default="held",
                    help="held: the steady start of the unperturbed parameters (the paper's "
                         "comparisons); resolved: not built")
+    e.add_argument("--sensitivity-atol", type=float, default=None, metavar="TOL",
+                   help="absolute tolerance of the sensitivity states in IDAS's error test "
+                        "(default 1e-3: fast, 0.65 %% bias in the final droop's derivative after "
+                        "120 cycles; 1e-6: within 0.01 %%, about 1.3 times the cost)")
     e.add_argument("--force", action="store_true", help="replace an existing output directory")
     e.add_argument("--quiet", action="store_true", help="no progress output")
     q = sub.add_parser("params", help="list the engine parameters a run can --set or a "
@@ -329,7 +333,8 @@ def cmd_sensitivity(args):
     solver = SolverSettings(output_step_deg=scenario.run.output_step_deg, compiled=COMPILED,
                             steady_cache=True)
     table = run_sensitivity(scenario, out, names=names, solver=solver, method=args.method,
-                            initial=args.initial, force=args.force, log=_log(args.quiet),
+                            initial=args.initial, sensitivity_atol=args.sensitivity_atol,
+                            force=args.force, log=_log(args.quiet),
                             command=["engine-model", *sys.argv[1:]])
     top = ", ".join(f"{n} {v:+.3g}" for n, v in ranking(table)[:3])
     o = table["outputs"]

@@ -74,15 +74,17 @@ _MEAN_FMEP = {"friction.chen_flynn.alpha": "alpha", "friction.chen_flynn.beta": 
 #: against 3466 without sensitivities (6474 with the seeds scaled to relative changes).  At
 #: 1e-3 the sensitivities ride on the states' steps (3500 steps, 2.3x faster) and differ from
 #: the tightly controlled ones by 1.6e-5 (crank angle) and 5e-4 (largest of any state) of their
-#: size (2026-12-18); the whole transient is checked against central differences in
-#: benchmarks/sensitivity.py.  IDAS's own option for this (errconS) is not reachable through
+#: size (2026-12-18).  Over the whole 120-cycle transient it leaves a bias of 0.65 % in the
+#: final droop's derivative (friction scale, mean fmep: 7.137 rpm against 7.092 at 1e-6 and
+#: 7.091 by central differences; the maximum droop's 0.002 %), at 1e-6 the run cost 1.28 times
+#: as much (one parameter); ``sensitivity_atol`` (``--sensitivity-atol``) sets it per run.  IDAS's own option for this (errconS) is not reachable through
 #: CasADi, which does not use IDAS's sensitivity module.
 SENSITIVITY_ATOL = 1e-3
 #: CasADi's batch of forward directions (its max_num_dir): abstolv fits one augmented DAE
 _MAX_DIRECTIONS = 64
 
 
-def sensitivity_integrator_options(nx, nz, nd, atol):
+def sensitivity_integrator_options(nx, nz, nd, atol, sensitivity_atol=None):
     """IDAS options of the forward-sensitivity integrator (``nd`` directions).
 
     ``second_order_correction`` off: the Newton matrix of the augmented DAE is block-diagonal
@@ -93,9 +95,9 @@ def sensitivity_integrator_options(nx, nz, nd, atol):
     (ordered x, its nd sensitivities, z, its nd sensitivities).
     """
     opts = {"second_order_correction": False}
+    sa = SENSITIVITY_ATOL if sensitivity_atol is None else float(sensitivity_atol)
     if 0 < nd <= _MAX_DIRECTIONS:
-        tol = ([atol] * nx + [SENSITIVITY_ATOL] * (nx * nd) + [atol] * nz
-               + [SENSITIVITY_ATOL] * (nz * nd))
+        tol = [atol] * nx + [sa] * (nx * nd) + [atol] * nz + [sa] * (nz * nd)
         opts["augmented_options"] = {"abstolv": tol}
     return opts
 
@@ -188,14 +190,16 @@ def _crossings(t, phi, k0, cycles_wanted):
 
 
 def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, names=None,
-                        steady=None, initial="held", method="forward", log=None):
+                        steady=None, initial="held", method="forward", sensitivity_atol=None,
+                        log=None):
     """Derivatives of the droop outputs of a load-change transient of ``sim`` (a
     :class:`~engine_model.simulation.Simulation`) with respect to ``names``.
 
     ``load_profile(t)`` gives the load fraction (as for :func:`.transient.run_transient`);
     ``names``: dotted parameter names (default :data:`DEFAULT_PARAMETERS` for the friction
     model of ``sim.options``).  ``method``: "forward" (IDAS forward sensitivities, one set
-    per parameter) or "auto" (the same).  Returns :class:`DroopSensitivities`.
+    per parameter) or "auto" (the same).  ``sensitivity_atol``: the sensitivity states'
+    absolute tolerance (default :data:`SENSITIVITY_ATOL`).  Returns :class:`DroopSensitivities`.
     """
     if initial != "held":
         raise SensitivityError(f"initial = {initial!r}: only 'held' is built (the steady start "
@@ -250,8 +254,8 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
                                  max_num_steps=solver.max_steps_per_cycle,
                                  compiled=solver.compiled,
                                  options={**solver.integrator_options(),
-                                          **sensitivity_integrator_options(nx, nz, nd,
-                                                                           solver.atol)})
+                                          **sensitivity_integrator_options(
+                                              nx, nz, nd, solver.atol, sensitivity_atol)})
     ix_phi, ix_w = dae.x_names.index("crank.phi"), dae.x_names.index("crank.w")
     x0s = ca.MX.sym("x0", nx)
     z0s = ca.MX.sym("z0", len(dae.z_names))

@@ -152,7 +152,8 @@ def _parser():
     e.add_argument("--sensitivity-atol", type=float, default=None, metavar="TOL",
                    help="absolute tolerance of the sensitivity states in IDAS's error test "
                         "(default 1e-3: fast, 0.65 %% bias in the final droop's derivative after "
-                        "120 cycles; 1e-6: within 0.01 %%, about 1.3 times the cost)")
+                        "120 cycles, more on a near-zero one; 1e-6: within 0.01 %%, about 1.3 "
+                        "times the cost)")
     e.add_argument("--force", action="store_true", help="replace an existing output directory")
     e.add_argument("--quiet", action="store_true", help="no progress output")
     q = sub.add_parser("params", help="list the engine parameters a run can --set or a "

@@ -128,11 +128,11 @@ def main(argv=None):
               f"{wall_sens / wall_plain:.2f} plain runs", flush=True)
         report["cases"][friction] = case
         fd = {}
+        steps_of = {n: (a.rel_step, a.rel_step / 2) if n in richardson else (a.rel_step,)
+                    for n in names}
         if not a.no_fd:
-            jobs = []
-            for n in names:
-                steps = (a.rel_step, a.rel_step / 2) if n in richardson else (a.rel_step,)
-                jobs += [(friction, a.cycles, n, sign, h) for h in steps for sign in (+1, -1)]
+            jobs = [(friction, a.cycles, n, sign, h) for n in names for h in steps_of[n]
+                    for sign in (+1, -1)]
             t0 = time.perf_counter()
             with cf.ProcessPoolExecutor(a.workers) as pool:
                 for job, out, _wall in pool.map(_fd_run, jobs):
@@ -145,7 +145,7 @@ def main(argv=None):
                 entry[o] = {"derivative": res.derivatives[o][n],
                             "normalised": res.normalised(o, n)}
             if not a.no_fd:
-                steps = (a.rel_step, a.rel_step / 2) if n in richardson else (a.rel_step,)
+                steps = steps_of[n]
                 for o in OUTPUTS:
                     ds = []
                     for h_rel in steps:

@@ -77,27 +77,28 @@ _MEAN_FMEP = {"friction.chen_flynn.alpha": "alpha", "friction.chen_flynn.beta": 
 #: size (2026-12-18).  Over the whole 120-cycle transient it leaves a bias of 0.65 % in the
 #: final droop's derivative (friction scale, mean fmep: 7.137 rpm against 7.092 at 1e-6 and
 #: 7.091 by central differences; the maximum droop's 0.002 %), at 1e-6 the run cost 1.28 times
-#: as much (one parameter); ``sensitivity_atol`` (``--sensitivity-atol``) sets it per run.  IDAS's own option for this (errconS) is not reachable through
-#: CasADi, which does not use IDAS's sensitivity module.
+#: as much (one parameter); ``sensitivity_atol`` (``--sensitivity-atol``) sets it per run.
+#: IDAS's own option for this (errconS) is not reachable through CasADi, which does not use
+#: IDAS's sensitivity module.
 SENSITIVITY_ATOL = 1e-3
 #: CasADi's batch of forward directions (its max_num_dir): abstolv fits one augmented DAE
 _MAX_DIRECTIONS = 64
 
 
-def sensitivity_integrator_options(nx, nz, nd, atol, sensitivity_atol=None):
+def sensitivity_integrator_options(nx, nz, nd, atol, sensitivity_atol):
     """IDAS options of the forward-sensitivity integrator (``nd`` directions).
 
     ``second_order_correction`` off: the Newton matrix of the augmented DAE is block-diagonal
     (the states' Jacobian in every block; the coupling blocks are the model's second
     derivatives, which the compiled path does not evaluate, see
     :data:`engine_model.core.compiled.EXACT_SECOND_DERIVATIVES`): measured 2x faster, the same
-    sensitivities.  ``abstolv``: :data:`SENSITIVITY_ATOL` on the sensitivity components
-    (ordered x, its nd sensitivities, z, its nd sensitivities).
+    sensitivities.  ``abstolv``: ``sensitivity_atol`` on the sensitivity components (ordered x,
+    its nd sensitivities, z, its nd sensitivities), ``atol`` on the states.
     """
     opts = {"second_order_correction": False}
-    sa = SENSITIVITY_ATOL if sensitivity_atol is None else float(sensitivity_atol)
     if 0 < nd <= _MAX_DIRECTIONS:
-        tol = [atol] * nx + [sa] * (nx * nd) + [atol] * nz + [sa] * (nz * nd)
+        sa = [sensitivity_atol]
+        tol = [atol] * nx + sa * (nx * nd) + [atol] * nz + sa * (nz * nd)
         opts["augmented_options"] = {"abstolv": tol}
     return opts
 
@@ -166,6 +167,8 @@ class DroopSensitivities:
     #: beside this one (another parameter value from the same held start) uses the same
     #: compiled residual
     free_parameters: list = field(default_factory=list)
+    #: the sensitivity states' absolute tolerance the run used
+    sensitivity_atol: float = SENSITIVITY_ATOL
 
     def normalised(self, output, name):
         """Percent change of ``output`` per percent change of ``name`` (SI values)."""
@@ -237,6 +240,7 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     solver = sim.solver
     local = np.linspace(0.0, start.period, solver.points_per_cycle)
     nx, nz, npar, nd = len(dae.x_names), len(dae.z_names), len(dae.p_names), len(names)
+    sensitivity_atol = SENSITIVITY_ATOL if sensitivity_atol is None else float(sensitivity_atol)
     N = local.size - 1
     # seeds of the DAE parameters: one column per name, each scaled by its parameter's size
     # (a relative change), so that every sensitivity state is of the order of its state
@@ -328,4 +332,5 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     return DroopSensitivities(outputs, derivatives, params, kmin + 1, cycles,
                               _time.perf_counter() - started, "forward", initial,
                               list(speeds / RPM), dspeeds / RPM, list(times[1:]),
-                              dtimes[1:], {"chunks": n_chunks}, free_parameters=list(free))
+                              dtimes[1:], {"chunks": n_chunks}, free_parameters=list(free),
+                              sensitivity_atol=sensitivity_atol)

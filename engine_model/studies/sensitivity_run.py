@@ -22,11 +22,7 @@ from engine_model.analysis.droop import droop_outputs
 from engine_model.output import writers
 from engine_model.output.staging import Staging
 from engine_model.simulation import Simulation, SolverSettings
-from engine_model.simulation.droop_sensitivity import (
-    OUTPUT_UNITS,
-    SENSITIVITY_ATOL,
-    droop_sensitivities,
-)
+from engine_model.simulation.droop_sensitivity import OUTPUT_UNITS, droop_sensitivities
 
 #: outputs in the tornado plot
 TORNADO_OUTPUTS = ("droop_max_rpm", "droop_final_rpm")
@@ -136,8 +132,7 @@ def run_sensitivity(scenario, out, *, names=None, solver=None, method="auto", in
                                   sensitivity_atol=sensitivity_atol, log=log)
         add_recovery_time(res, steady.speed_rpm)
         table = sensitivity_table(res, scenario.origin, command)
-        table["sensitivity_atol"] = (SENSITIVITY_ATOL if sensitivity_atol is None
-                                     else float(sensitivity_atol))
+        table["sensitivity_atol"] = res.sensitivity_atol
         table["wall_time_total_s"] = round(time.perf_counter() - started, 3)
         table["steady_wall_time_s"] = round(float(steady.wall_time_s), 3)
         writers.write_json(table, stage.tmp / "sensitivities.json")

@@ -144,11 +144,16 @@ def _parser():
     e.add_argument("--out", type=Path, default=None, help="output directory")
     e.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override a scenario or engine parameter by dotted path, as for run")
-    e.add_argument("--method", choices=("auto", "forward"), default="auto",
-                   help="IDAS forward sensitivities (auto: forward; the adjoint is not built)")
+    e.add_argument("--method", choices=("auto", "forward", "adjoint"), default="auto",
+                   help="forward: IDAS forward sensitivities, cost growing with the number of "
+                        "parameters; adjoint: a plain run, then IDAS's adjoint back through "
+                        "every cycle, one direction per output (cheaper only for many "
+                        "parameters); auto: forward up to 64 parameters")
     e.add_argument("--initial", choices=("held", "resolved"), default="held",
                    help="held: the steady start of the unperturbed parameters (the paper's "
-                        "comparisons); resolved: not built")
+                        "comparisons); resolved: the start re-solved for the perturbed "
+                        "parameters, with its derivatives by the implicit function theorem "
+                        "(what two runs with --set give; a few minutes more)")
     e.add_argument("--sensitivity-atol", type=float, default=None, metavar="TOL",
                    help="absolute tolerance of the sensitivity states in IDAS's error test "
                         "(default 1e-3: fast, 0.65 %% bias in the final droop's derivative after "
@@ -318,9 +323,6 @@ def cmd_sensitivity(args):
     scenario = load_scenario(args.scenario)
     if args.set:
         scenario = apply_sets(scenario, args.set)
-    if args.initial == "resolved":
-        raise ValueError("--initial resolved: not built yet (the derivative through the steady "
-                         "state); use --initial held")
     names = None
     if args.params:
         names = [n.strip() for n in args.params.split(",") if n.strip()]

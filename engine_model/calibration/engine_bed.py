@@ -113,7 +113,8 @@ class EngineTestBed:
 
     def __init__(self, params, fitted, *, options=None, points_per_cycle=720, rtol=1e-7,
                  atol=1e-9, compiled="auto", newton_tol=2e-5, max_newton=40,
-                 relax_cycles=12, relax_tol=2e-4, turbo_speedup=20.0, sensitivity_tol=5e-6):
+                 relax_cycles=12, relax_tol=2e-4, turbo_speedup=20.0, sensitivity_tol=5e-6,
+                 dae_paths=None):
         self.params = params
         self.fitted = list(fitted)
         self.options = ModelOptions() if options is None else options
@@ -137,7 +138,8 @@ class EngineTestBed:
         for name in self.fitted:
             if name == FUEL_FULL:
                 continue  # not in the DAE: it sets the fuel input
-            paths = _component_paths(model, name)
+            paths = (list(dae_paths[name]) if dae_paths and name in dae_paths
+                     else _component_paths(model, name))
             if not paths:
                 unknown.append(name)
             self.dae_paths[name] = paths
@@ -344,21 +346,25 @@ class EngineTestBed:
                 name=point.name, log=log, chord=True, jacobian=J0, final_jacobian=False,
                 refresh=0.7, info=info)
             D = None
+            dx = None  # dx*/d(constants, fuel), scaled periodic states
             sens = {}
             if derivatives:
                 if len(res) > 2:
                     # Newton's last step had a fresh Jacobian: the theorem directly
                     Jf = np.array(res[2])
-                    D = total_derivative(Jf, slice(n, None), n, state_derivative(Jf, n))
+                    dx = state_derivative(Jf, n)
+                    D = total_derivative(Jf, slice(n, None), n, dx)
                 else:
                     D = ift_chord(directional, xs, args, n, len(th) + 1, info["J"], log=log,
                                   name=point.name, stats=sens, rtol=self.sensitivity_tol)
+                    dx = sens.pop("dx", None)
                 if D is None:
                     sens["full_jacobian"] = True
                     res = with_jac(xs, *args)
                     Jf = np.array(res[2])
                     info["J"] = Jf[:n, :n]
-                    D = total_derivative(Jf, slice(n, None), n, state_derivative(Jf, n))
+                    dx = state_derivative(Jf, n)
+                    D = total_derivative(Jf, slice(n, None), n, dx)
         except RuntimeError as err:
             if isinstance(err, PointFailure):
                 raise
@@ -368,6 +374,16 @@ class EngineTestBed:
         # the latter two (D's rows)
         ev = self._outputs(point, np.array(res[1]).ravel()[n:], D, info["J"], xs, fuel, dfuel,
                            period, it, history, started)
+        sens.pop("dx", None)
+        # what a steady start and its derivatives need (calibration.steady_derivatives): the
+        # dynamometer's torque trace, and with the derivatives the periodic state's and the
+        # trace's with respect to the DAE constants and (last column) the fuel
+        nc = len(self.cylinders)
+        ev.extra["torque_trace"] = np.array(res[1]).ravel()[n + nc * self.N:
+                                                           n + (nc + 1) * self.N]
+        if D is not None:
+            ev.extra["state_derivative"] = dx
+            ev.extra["torque_trace_derivative"] = D[nc * self.N:(nc + 1) * self.N]
         ev.extra["sensitivity_chord"] = sens
         return ev
 

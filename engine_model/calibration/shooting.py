@@ -152,7 +152,8 @@ def ift_chord(directional, xs, args, n, m, J, *, rtol=1e-7, floor=1e-4, max_iter
         if log:
             log(f"  {name}: sensitivity chord {k}: relative residual {err:.1e}")
         if stats is not None:
-            stats.update(iterations=k, residual=err)
+            # dx*/dtheta of the returned derivatives (scaled states), for callers that need it
+            stats.update(iterations=k, residual=err, dx=dx)
         if err < rtol:
             return D[n:]
         if not math.isfinite(err):

@@ -22,8 +22,25 @@ does not switch under the perturbation; the result names the cycle.
 
 Initial state: ``initial="held"``, the paper's way of comparing models: the steady start
 (periodic state, fuel, governor setting) stays that of the unperturbed parameters; only the
-transient sees the change.  (``"resolved"``, the steady state re-solved with its derivative,
-is not built.)
+transient sees the change.  ``initial="resolved"``: the steady start re-solved for the
+perturbed parameters, as two plain runs with a changed parameter give it; its derivatives
+(``start_derivatives``, :func:`engine_model.calibration.steady_derivatives.
+steady_start_derivatives`: the periodic state, the fuel and the crank's start-speed offset)
+seed the sensitivities at t = 0, and through the fuel the governor: the sleeve starts at
+1 - rack(f*) and the setting ``governor.w_idle`` is the one that makes that rack steady at the
+initial speed, so both move with f*.
+
+Methods.  ``forward``: IDAS forward sensitivities, one set of sensitivity states per
+parameter, integrated with the run (every chunk seeded with the sensitivities the chunk before
+ended with); the cost grows with the number of parameters.  ``adjoint``: a plain run first,
+then, chunk by chunk from the last one back, CasADi's reverse mode through each chunk's
+integrator (IDAS's adjoint: the chunk integrated forward again with checkpoints and the
+adjoint DAE backward), one adjoint direction per output (the minimum speed, the final speed,
+the recovery time) whatever the number of parameters; the adjoint states at a chunk's start
+are the next seeds back.  It gives the outputs' derivatives only (``speed_derivatives`` and
+``end_time_derivatives`` hold the rows the outputs use, NaN elsewhere).  ``auto``: forward up
+to :data:`ADJOINT_ABOVE` parameters (measured: forward is the cheaper one for the default
+sets, see ``docs/sensitivity.md``), adjoint beyond.
 
 Parameter directions.  A dotted name may stand for several DAE parameters (a friction
 constant of every cylinder, tied); ``crankshaft.total_inertia`` is the derivative with every
@@ -43,7 +60,9 @@ from engine_model.core.constants import RPM
 from engine_model.core.simulate import build_integrator, input_segments
 from engine_model.friction.detailed import local_name
 from engine_model.parameters.schema import friction_module_name
-from engine_model.simulation.transient import prepare_transient
+from engine_model.fuel.fuel_pump import rack_for_fuel
+from engine_model.governor.governor import Governor
+from engine_model.simulation.transient import GOVERNOR_SETTING, prepare_transient
 
 #: the default parameters by friction model (each where that model uses it)
 DEFAULT_PARAMETERS = {
@@ -83,6 +102,14 @@ _MEAN_FMEP = {"friction.chen_flynn.alpha": "alpha", "friction.chen_flynn.beta": 
 SENSITIVITY_ATOL = 1e-3
 #: CasADi's batch of forward directions (its max_num_dir): abstolv fits one augmented DAE
 _MAX_DIRECTIONS = 64
+#: ``method="auto"`` takes the adjoint above this many parameters.  Measured on one cycle of
+#: the 10-75 % step (2026-12-23): forward 1.7 s (5 parameters) and 2.7 s (16), about
+#: 1.2 s + 0.09 s per parameter; the adjoint's cost does not depend on the number of
+#: parameters (see ``docs/sensitivity.md``); beyond CasADi's batch of 64 directions the
+#: forward method also loses its sensitivity tolerance (abstolv)
+ADJOINT_ABOVE = _MAX_DIRECTIONS
+#: the methods
+METHODS = ("auto", "forward", "adjoint")
 
 
 def sensitivity_integrator_options(nx, nz, nd, atol, sensitivity_atol):
@@ -192,23 +219,41 @@ def _crossings(t, phi, k0, cycles_wanted):
     return out
 
 
+def choose_method(method, n_parameters):
+    """The method ``method`` ("auto", "forward", "adjoint") stands for with ``n_parameters``."""
+    if method not in METHODS:
+        raise SensitivityError(f"method = {method!r}: choose one of {', '.join(METHODS)}")
+    if method == "auto":
+        return "forward" if n_parameters <= ADJOINT_ABOVE else "adjoint"
+    return method
+
+
 def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, names=None,
-                        steady=None, initial="held", method="forward", sensitivity_atol=None,
-                        log=None):
+                        steady=None, initial="held", method="auto", sensitivity_atol=None,
+                        start_derivatives=None, end_times_wanted=None, log=None):
     """Derivatives of the droop outputs of a load-change transient of ``sim`` (a
     :class:`~engine_model.simulation.Simulation`) with respect to ``names``.
 
     ``load_profile(t)`` gives the load fraction (as for :func:`.transient.run_transient`);
     ``names``: dotted parameter names (default :data:`DEFAULT_PARAMETERS` for the friction
-    model of ``sim.options``).  ``method``: "forward" (IDAS forward sensitivities, one set
-    per parameter) or "auto" (the same).  ``sensitivity_atol``: the sensitivity states'
-    absolute tolerance (default :data:`SENSITIVITY_ATOL`).  Returns :class:`DroopSensitivities`.
+    model of ``sim.options``).  ``method``: "forward", "adjoint" or "auto" (module notes).
+    ``sensitivity_atol``: the forward-sensitivity states' absolute tolerance (default
+    :data:`SENSITIVITY_ATOL`).  ``initial``: "held" or "resolved" (module notes; "resolved"
+    needs ``start_derivatives`` for the same ``names``).  ``end_times_wanted(speeds_rpm,
+    end_times_s)``: cycles whose end-time derivative the adjoint method should give besides
+    the outputs' (the caller's recovery cycle; the forward method gives every cycle's).
+    Returns :class:`DroopSensitivities`.
     """
-    if initial != "held":
-        raise SensitivityError(f"initial = {initial!r}: only 'held' is built (the steady start "
-                               "of the unperturbed parameters)")
-    if method not in ("forward", "auto"):
-        raise SensitivityError(f"method = {method!r}: only 'forward' (or 'auto') is built")
+    if initial not in ("held", "resolved"):
+        raise SensitivityError(f"initial = {initial!r}: choose 'held' (the steady start of the "
+                               "unperturbed parameters) or 'resolved'")
+    if initial == "resolved" and start_derivatives is None:
+        raise SensitivityError("initial = 'resolved' needs the steady start's derivatives "
+                               "(start_derivatives, from calibration.steady_derivatives."
+                               "steady_start_derivatives; engine-model sensitivity --initial "
+                               "resolved computes them)")
+    if method not in METHODS:
+        raise SensitivityError(f"method = {method!r}: choose one of {', '.join(METHODS)}")
     if sim.options.fuel_system != "map":
         # the detailed fuel system sets the injectors between pieces of a cycle from separate
         # integrations (simulation.fuel_coupling); this chunk loop does not, and would run at
@@ -217,6 +262,7 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
                                "sensitivities are built for the fuel pump's map only")
     started = _time.perf_counter()
     names = list(names or DEFAULT_PARAMETERS[sim.options.friction])
+    chosen = choose_method(method, len(names))
     if steady is None:
         steady = sim.steady(speed_rpm, load_initial, log=log)
     # the model once to find the DAE paths of every name; then the start with them free
@@ -234,14 +280,17 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
                                    f"{sim.options.crankshaft!r})")
         directions[n] = d
     free = sorted({f"{p}.{pn}" for d in directions.values() for p, pn, _ in d})
+    if initial == "resolved":
+        if list(start_derivatives.names) != names:
+            raise SensitivityError(f"start_derivatives are for {start_derivatives.names}, not "
+                                   f"{names}")
+        free = sorted(set(free) | {GOVERNOR_SETTING})
     start = prepare_transient(sim, speed_rpm=speed_rpm, load_initial=load_initial,
                               steady=steady, free=free, log=log)
     dae = start.dae
-    solver = sim.solver
-    local = np.linspace(0.0, start.period, solver.points_per_cycle)
-    nx, nz, npar, nd = len(dae.x_names), len(dae.z_names), len(dae.p_names), len(names)
+    local = np.linspace(0.0, start.period, sim.solver.points_per_cycle)
+    npar, nd = len(dae.p_names), len(names)
     sensitivity_atol = SENSITIVITY_ATOL if sensitivity_atol is None else float(sensitivity_atol)
-    N = local.size - 1
     # seeds of the DAE parameters: one column per name, each scaled by its parameter's size
     # (a relative change), so that every sensitivity state is of the order of its state
     Sp = np.zeros((npar, nd))
@@ -254,59 +303,15 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
         size = abs(float(np.dot(Sp[rows, j], p_ref[rows]) / np.sum(Sp[rows, j])))
         seed_scale[j] = size if size > 0 and np.isfinite(size) else 1.0
         Sp[:, j] *= seed_scale[j]
-    F, xn, zn = build_integrator(dae, local, rtol=solver.rtol, atol=solver.atol,
-                                 max_num_steps=solver.max_steps_per_cycle,
-                                 compiled=solver.compiled,
-                                 options={**solver.integrator_options(),
-                                          **sensitivity_integrator_options(
-                                              nx, nz, nd, solver.atol, sensitivity_atol)})
-    ix_phi, ix_w = dae.x_names.index("crank.phi"), dae.x_names.index("crank.w")
-    x0s = ca.MX.sym("x0", nx)
-    z0s = ca.MX.sym("z0", len(dae.z_names))
-    ps = ca.MX.sym("p", npar)
-    us = ca.MX.sym("u", len(dae.u_names), N)
-    sx = ca.MX.sym("sx", nx, nd)
-    out = F(x0=x0s, z0=z0s, p=ps, u=us)
-    xf = out["xf"]
-    y = ca.vertcat(ca.vec(xf[ix_phi, :]), xf[:, -1])
-    dy = ca.jtimes(y, ca.vertcat(x0s, ps), ca.vertcat(sx, ca.DM(Sp)))
-    chunk = ca.Function("chunk_sens", [x0s, z0s, ps, us, sx],
-                        [xf[ix_phi, :], xf[ix_w, :], xf[:, -1], out["zf"][:, -1], dy])
-    p_values = dae.p0()
-    x = dae.x0({k: v for k, v in start.x0.items() if k in dae.info}) / xn
-    z = dae.z0() / zn
-    S = np.zeros((nx, nd))  # held start: the initial state does not depend on the parameters
-    t_now = 0.0
-    ends = [(0.0, np.zeros(nd))]  # (t_k, dt_k/dp); t_0 = 0 at crank.phi = 0
-    k_next, n_chunks = 1, 0
-    while k_next <= cycles and n_chunks < 2 * cycles + 5:
-        n_chunks += 1
-        mid = t_now + 0.5 * (local[1:] + local[:-1])
-        u = input_segments(dae, {"load_fraction.value": [load_profile(tt) for tt in mid]}, N)
-        t0 = _time.perf_counter()
-        phi_s, w_s, x_end, z_end, dY = chunk(x, z, p_values, u, S)
-        phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
-        w = np.concatenate([[x[ix_w]], np.asarray(w_s).ravel()]) * xn[ix_w]
-        dY = np.asarray(dY)
-        dphi = np.vstack([S[ix_phi], dY[:N]]) * xn[ix_phi]  # (N + 1, nd) [rad / SI]
-        tt = t_now + local
-        for k, i, f in _crossings(tt, phi, k_next, cycles):
-            t_k = tt[i] + f * (tt[i + 1] - tt[i])
-            w_k = w[i] + f * (w[i + 1] - w[i])
-            s_k = dphi[i] + f * (dphi[i + 1] - dphi[i])
-            ends.append((t_k, -s_k / w_k))
-            k_next = k + 1
-        x = np.asarray(x_end).ravel()
-        z = np.asarray(z_end).ravel()
-        S = dY[N:]
-        t_now = tt[-1]
-        if log is not None:
-            log(f"sensitivities: chunk {n_chunks}, {k_next - 1}/{cycles} cycles, "
-                f"{float(np.mean(w)) / RPM:.1f} rpm, {_time.perf_counter() - t0:.1f} s")
-    if k_next <= cycles:
-        raise SensitivityError(f"the run reached only {k_next - 1} of {cycles} cycles")
-    times = np.array([e[0] for e in ends])
-    dtimes = np.array([e[1] for e in ends]) / seed_scale  # per unit of each parameter (SI)
+    S0 = np.zeros((len(dae.x_names), nd))  # held start: it does not depend on the parameters
+    if initial == "resolved":
+        S0 = _resolved_seeds(sim, dae, start, start_derivatives, Sp, seed_scale)
+    run = _Run(sim, dae, start, local, load_profile, cycles, log)
+    if chosen == "forward":
+        times, dtimes, stats = _forward(run, Sp, sensitivity_atol, S0)
+    else:
+        times, dtimes, stats = _adjoint(run, Sp, S0, end_times_wanted)
+    dtimes = dtimes / seed_scale  # per unit of each parameter (SI)
     dt = np.diff(times)
     speeds = 4 * math.pi / dt  # rad/s
     dspeeds = -4 * math.pi * (dtimes[1:] - dtimes[:-1]) / dt[:, None] ** 2
@@ -330,7 +335,219 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
         params[n] = {"value": float(val), "unit": unit}
     derivatives = {o: {n: float(der[o][j]) for j, n in enumerate(names)} for o in der}
     return DroopSensitivities(outputs, derivatives, params, kmin + 1, cycles,
-                              _time.perf_counter() - started, "forward", initial,
+                              _time.perf_counter() - started, chosen, initial,
                               list(speeds / RPM), dspeeds / RPM, list(times[1:]),
-                              dtimes[1:], {"chunks": n_chunks}, free_parameters=list(free),
+                              dtimes[1:], stats, free_parameters=list(free),
                               sensitivity_atol=sensitivity_atol)
+
+
+def _resolved_seeds(sim, dae, start, sd, Sp, seed_scale):
+    """The start's sensitivities (scaled states x seeds) of a re-solved start, and (in ``Sp``,
+    in place) the governor setting's direction, from the steady start's derivatives ``sd``."""
+    v = sim.parameters.value
+    xn = dae.nominal(dae.x_names)
+    nd = Sp.shape[1]
+    S0 = np.zeros((len(dae.x_names), nd))
+    set_here = set(start.start_speed_states) | {"governor.s", "governor.s_dot"}
+    for name, d in sd.states.items():
+        if name in dae.info and name not in set_here and name in start.x0:
+            i = dae.x_names.index(name)
+            S0[i] = np.asarray(d) * seed_scale / xn[i]
+    # the crank train's start speed: the cycle-mean speed plus the offset
+    for name, dxdw in start.start_speed_states.items():
+        if name in dae.info:
+            i = dae.x_names.index(name)
+            S0[i] += dxdw * np.asarray(sd.speed_offset) * seed_scale / xn[i]
+    # the governor: sleeve 1 - rack(f*) and the setting that makes that rack steady
+    w0 = start.speed_rpm * RPM
+    pump = (v("fuel_pump.map.rack")[0], v("fuel_pump.map.fuel")[-1], v("fuel_pump.reference_speed"))
+    drack_dfuel = rack_for_fuel(1.0, w0, *pump) - rack_for_fuel(0.0, w0, *pump)  # linear
+    drack = drack_dfuel * np.asarray(sd.fuel)
+    i = dae.x_names.index("governor.s")
+    S0[i] = -drack * seed_scale / xn[i]
+    h, droop = 1e-6, v("governor.droop")
+    dsetting = (Governor.setting_for(w0, start.rack0 + h, droop)
+                - Governor.setting_for(w0, start.rack0 - h, droop)) / (2 * h)
+    Sp[dae.p_names.index(GOVERNOR_SETTING)] += dsetting * drack * seed_scale
+    return S0
+
+
+class _Run:
+    """What both methods share: the DAE, the chunk grid, the start and the load input."""
+
+    def __init__(self, sim, dae, start, local, load_profile, cycles, log):
+        self.sim, self.dae, self.start, self.local = sim, dae, start, local
+        self.load_profile, self.cycles, self.log = load_profile, cycles, log
+        self.N = local.size - 1
+        self.nx, self.nz = len(dae.x_names), len(dae.z_names)
+        self.ix_phi, self.ix_w = dae.x_names.index("crank.phi"), dae.x_names.index("crank.w")
+        self.p_values = dae.p0()
+
+    def integrator(self, options):
+        solver = self.sim.solver
+        return build_integrator(self.dae, self.local, rtol=solver.rtol, atol=solver.atol,
+                                max_num_steps=solver.max_steps_per_cycle,
+                                compiled=solver.compiled,
+                                options={**solver.integrator_options(), **options})
+
+    def symbols(self):
+        dae, N = self.dae, self.N
+        return (ca.MX.sym("x0", self.nx), ca.MX.sym("z0", self.nz),
+                ca.MX.sym("p", len(dae.p_names)), ca.MX.sym("u", len(dae.u_names), N))
+
+    def x_start(self, xn):
+        dae = self.dae
+        return dae.x0({k: v for k, v in self.start.x0.items() if k in dae.info}) / xn
+
+    def u_of(self, t_now):
+        local = self.local
+        mid = t_now + 0.5 * (local[1:] + local[:-1])
+        return input_segments(self.dae, {"load_fraction.value": [self.load_profile(tt)
+                                                                 for tt in mid]}, self.N)
+
+    def progress(self, label, n_chunks, k_next, w, t0):
+        if self.log is not None:
+            self.log(f"{label}: chunk {n_chunks}, {k_next - 1}/{self.cycles} cycles, "
+                     f"{float(np.mean(w)) / RPM:.1f} rpm, {_time.perf_counter() - t0:.1f} s")
+
+
+def _forward(run, Sp, sensitivity_atol, S0):
+    """Forward sensitivities through every chunk: (t_k, dt_k / d seed) for k = 0 .. cycles."""
+    nx, nz, N, nd = run.nx, run.nz, run.N, Sp.shape[1]
+    ix_phi, ix_w = run.ix_phi, run.ix_w
+    F, xn, zn = run.integrator(sensitivity_integrator_options(
+        nx, nz, nd, run.sim.solver.atol, sensitivity_atol))
+    x0s, z0s, ps, us = run.symbols()
+    sx = ca.MX.sym("sx", nx, nd)
+    out = F(x0=x0s, z0=z0s, p=ps, u=us)
+    xf = out["xf"]
+    y = ca.vertcat(ca.vec(xf[ix_phi, :]), xf[:, -1])
+    dy = ca.jtimes(y, ca.vertcat(x0s, ps), ca.vertcat(sx, ca.DM(Sp)))
+    chunk = ca.Function("chunk_sens", [x0s, z0s, ps, us, sx],
+                        [xf[ix_phi, :], xf[ix_w, :], xf[:, -1], out["zf"][:, -1], dy])
+    x = run.x_start(xn)
+    z = run.dae.z0() / zn
+    S = np.array(S0, dtype=float)
+    t_now = 0.0
+    ends = [(0.0, np.zeros(nd))]  # (t_k, dt_k/dp); t_0 = 0 at crank.phi = 0
+    k_next, n_chunks = 1, 0
+    while k_next <= run.cycles and n_chunks < 2 * run.cycles + 5:
+        n_chunks += 1
+        t0 = _time.perf_counter()
+        phi_s, w_s, x_end, z_end, dY = chunk(x, z, run.p_values, run.u_of(t_now), S)
+        phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
+        w = np.concatenate([[x[ix_w]], np.asarray(w_s).ravel()]) * xn[ix_w]
+        dY = np.asarray(dY)
+        dphi = np.vstack([S[ix_phi], dY[:N]]) * xn[ix_phi]  # (N + 1, nd) [rad / SI]
+        tt = t_now + run.local
+        for k, i, f in _crossings(tt, phi, k_next, run.cycles):
+            t_k = tt[i] + f * (tt[i + 1] - tt[i])
+            w_k = w[i] + f * (w[i + 1] - w[i])
+            s_k = dphi[i] + f * (dphi[i + 1] - dphi[i])
+            ends.append((t_k, -s_k / w_k))
+            k_next = k + 1
+        x = np.asarray(x_end).ravel()
+        z = np.asarray(z_end).ravel()
+        S = dY[N:]
+        t_now = tt[-1]
+        run.progress("sensitivities", n_chunks, k_next, w, t0)
+    if k_next <= run.cycles:
+        raise SensitivityError(f"the run reached only {k_next - 1} of {run.cycles} cycles")
+    return (np.array([e[0] for e in ends]), np.array([e[1] for e in ends]),
+            {"chunks": n_chunks})
+
+
+def _adjoint(run, Sp, S0, end_times_wanted=None):
+    """Adjoint sensitivities: a plain run, then back through the chunks; (t_k, dt_k / d seed)
+    with the rows the outputs use filled and NaN elsewhere.
+
+    Each output is a linear function of the cycle end times' perturbations: the speed of cycle
+    k, 4 pi / (t_k - t_(k-1)), through t_k and t_(k-1) (for the minimising and the last
+    cycle), the recovery time through t_k of its cycle; and dt_k = -dphi(t_k) / w(t_k), with
+    dphi(t_k) interpolated linearly between the output points (as the forward method does).
+    Those weights on the crank angle's perturbations at the output points are the adjoint
+    seeds of each chunk's crank-angle outputs; the chunk's reverse mode returns the adjoint of
+    its start state (the previous chunk's end: its seed) and of the parameters.
+    """
+    nx, nz, N = run.nx, run.nz, run.N
+    ix_phi, ix_w = run.ix_phi, run.ix_w
+    # the same options as the plain run (no forward sensitivities to control); the
+    # second-order correction concerns forward sensitivities only
+    F, xn, zn = run.integrator({})
+    x0s, z0s, ps, us = run.symbols()
+    out = F(x0=x0s, z0=z0s, p=ps, u=us)
+    xf = out["xf"]
+    chunk = ca.Function("chunk", [x0s, z0s, ps, us],
+                        [xf[ix_phi, :], xf[ix_w, :], xf[:, -1], out["zf"][:, -1]])
+    # 1. the plain run, each chunk's inputs and crossings kept
+    x = run.x_start(xn)
+    z = run.dae.z0() / zn
+    t_now = 0.0
+    ends = [0.0]
+    record = []  # per chunk: (x0, z0, u, outputs, crossings [(k, i, f, w_k)])
+    k_next, n_chunks = 1, 0
+    t_plain = _time.perf_counter()
+    while k_next <= run.cycles and n_chunks < 2 * run.cycles + 5:
+        n_chunks += 1
+        t0 = _time.perf_counter()
+        u = run.u_of(t_now)
+        res = chunk(x, z, run.p_values, u)
+        phi_s, w_s, x_end, z_end = res
+        phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
+        w = np.concatenate([[x[ix_w]], np.asarray(w_s).ravel()]) * xn[ix_w]
+        tt = t_now + run.local
+        cross = []
+        for k, i, f in _crossings(tt, phi, k_next, run.cycles):
+            ends.append(tt[i] + f * (tt[i + 1] - tt[i]))
+            cross.append((k, i, f, w[i] + f * (w[i + 1] - w[i])))
+            k_next = k + 1
+        record.append((x, z, u, res, cross))
+        x = np.asarray(x_end).ravel()
+        z = np.asarray(z_end).ravel()
+        t_now = tt[-1]
+        run.progress("adjoint, plain run", n_chunks, k_next, w, t0)
+    if k_next <= run.cycles:
+        raise SensitivityError(f"the run reached only {k_next - 1} of {run.cycles} cycles")
+    t_plain = _time.perf_counter() - t_plain
+    times = np.array(ends)
+    speeds = 4 * math.pi / np.diff(times) / RPM
+    kmin = int(np.argmin(speeds)) + 1  # cycle numbers
+    last = run.cycles
+    extra = set(end_times_wanted(speeds, times[1:])) if end_times_wanted else set()
+    # 2. the outputs' directions as weights on the end times: speed of cycle k (through
+    # t_k - t_(k-1): its derivative is formed from dt below), and the end times asked for
+    wanted = sorted({kmin - 1, kmin, last - 1, last} | {int(k) for k in extra})
+    wanted = [k for k in wanted if k >= 1]  # t_0 = 0 does not move
+    na = len(wanted)
+    # dt_k = -(1 / w_k) [(1 - f) dphi_i + f dphi_(i+1)]: seeds on the scaled crank angle at
+    # the output points of the chunk where cycle k ends (point 0 is the chunk's start state)
+    rev = chunk.reverse(na)
+    lam = np.zeros((nx, na))  # adjoint of the current chunk's end state
+    mu = np.zeros((len(run.dae.p_names), na))
+    t_back = _time.perf_counter()
+    col = {k: a for a, k in enumerate(wanted)}
+    for j in range(len(record) - 1, -1, -1):
+        t0 = _time.perf_counter()
+        x0, z0, u, res, cross = record[j]
+        seed_phi = np.zeros((N + 1, na))
+        for k, i, f, w_k in cross:
+            if k in col:
+                seed_phi[i, col[k]] += -(1.0 - f) / w_k * xn[ix_phi]
+                seed_phi[i + 1, col[k]] += -f / w_k * xn[ix_phi]
+        adj = rev(x0, z0, run.p_values, u, *res,
+                  ca.DM(seed_phi[1:].T.reshape(1, -1)),  # 1 x (N na): na seeds side by side
+                  ca.DM.zeros(1, N * na), ca.DM(lam), ca.DM.zeros(nz, na))
+        lam = np.asarray(adj[0]).reshape(nx, na, order="F")
+        lam[ix_phi] += seed_phi[0]
+        mu += np.asarray(adj[2]).reshape(-1, na, order="F")
+        if run.log is not None:
+            run.log(f"adjoint: chunk {j + 1} of {len(record)} back, "
+                    f"{_time.perf_counter() - t0:.1f} s")
+    t_back = _time.perf_counter() - t_back
+    # lam: the outputs' adjoint of the start state, which a re-solved start moves by S0
+    dtimes = np.full((times.size, Sp.shape[1]), np.nan)
+    dtimes[0] = 0.0
+    for k, a in col.items():
+        dtimes[k] = mu[:, a] @ Sp + lam[:, a] @ S0
+    return times, dtimes, {"chunks": n_chunks, "adjoint_directions": na,
+                           "plain_run_s": t_plain, "backward_s": t_back}

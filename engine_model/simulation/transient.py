@@ -164,6 +164,9 @@ class TransientStart:
     cylinders: list
     #: the detailed fuel system's coupling (``fuel_system = "detailed"``), else None
     fuelling: DetailedFuelling | None = None
+    #: d x0 / d (the crank's start speed) [state unit per rad/s] of the crank-train states
+    #: the start speed sets (for derivatives of a re-solved start)
+    start_speed_states: dict = field(default_factory=dict)
 
     @property
     def period(self):
@@ -254,14 +257,20 @@ def prepare_transient(sim, *, speed_rpm, load_initial, steady=None, free=(), log
     cyl_names = cylinder_names(dae)
     brake = model.children["brake"].parameters
     tau0 = load_initial * (brake["C1"].value + brake["C2"].value * w0 ** brake["C3"].value)
-    x.update(crankshaft_initial_state(params, options.crankshaft, cylinder_numbers(cyl_names),
-                                      tau0, w0 + steady.start_speed_offset))
+    w_start = w0 + steady.start_speed_offset
+    crank = crankshaft_initial_state(params, options.crankshaft, cylinder_numbers(cyl_names),
+                                     tau0, w_start)
+    x.update(crank)
+    # the crank states are linear in the start speed: their derivative by a difference
+    up = crankshaft_initial_state(params, options.crankshaft, cylinder_numbers(cyl_names), tau0,
+                                  w_start + 1.0)
+    speed_states = {k: float(up[k] - crank[k]) for k in crank}
     x["governor.s"] = 1.0 - rack0
     x["governor.s_dot"] = 0.0
     if fuelling is not None:
         fuelling.governor["w_idle"] = float(model.children["governor"].parameters["w_idle"].value)
     return TransientStart(model, dae, x, rack0, steady, speed_rpm, load_initial, cyl_names,
-                          fuelling)
+                          fuelling, speed_states)
 
 
 @dataclass

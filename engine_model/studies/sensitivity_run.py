@@ -1,7 +1,7 @@
 """``engine-model sensitivity``: how much a scenario's speed droop depends on model parameters.
 
 Scenario -> steady start -> :func:`engine_model.simulation.droop_sensitivity.droop_sensitivities`
-(IDAS forward sensitivities through every cycle of the transient) -> files in ``out``:
+(IDAS forward or adjoint sensitivities through every cycle of the transient) -> files in ``out``:
 
 * ``sensitivities.json``: ``{"outputs": {OUTPUT: {"value", "unit", "parameters": {NAME:
   {"value", "unit", "derivative", "derivative_unit", "normalised"}}}}, ...}`` with
@@ -22,7 +22,12 @@ from engine_model.analysis.droop import droop_outputs
 from engine_model.output import writers
 from engine_model.output.staging import Staging
 from engine_model.simulation import Simulation, SolverSettings
-from engine_model.simulation.droop_sensitivity import OUTPUT_UNITS, droop_sensitivities
+from engine_model.calibration.steady_derivatives import steady_start_derivatives
+from engine_model.simulation.droop_sensitivity import (
+    DEFAULT_PARAMETERS,
+    OUTPUT_UNITS,
+    droop_sensitivities,
+)
 
 #: outputs in the tornado plot
 TORNADO_OUTPUTS = ("droop_max_rpm", "droop_final_rpm")
@@ -42,6 +47,15 @@ def add_recovery_time(res, speed_initial_rpm):
     return out
 
 
+def recovery_cycles(speed_initial_rpm):
+    """``end_times_wanted`` of :func:`droop_sensitivities`: the recovery cycle, whose end time's
+    derivative :func:`add_recovery_time` reads."""
+    def wanted(speeds_rpm, end_times_s):
+        k = droop_outputs(speed_initial_rpm, speeds_rpm, end_times_s)["recovery_cycles"]
+        return [k] if k else []
+    return wanted
+
+
 def sensitivity_table(res, scenario_origin="", command=None):
     """The ``sensitivities.json`` dictionary of a :class:`DroopSensitivities`."""
     outputs = {}
@@ -58,8 +72,8 @@ def sensitivity_table(res, scenario_origin="", command=None):
             "initial": res.initial, "cycles": res.cycles,
             "minimum_speed_cycle": res.min_cycle,
             "note": ("derivatives of the cycle-mean speeds (cycle k: crank angles 4 pi (k-1) to "
-                     "4 pi k from the load change) by IDAS forward sensitivities through the "
-                     "whole run; droop_max is differentiated as its minimising cycle's droop "
+                     f"4 pi k from the load change) by IDAS {res.method} sensitivities through "
+                     "the whole run; droop_max is differentiated as its minimising cycle's droop "
                      "(the envelope); normalised = (d output / d parameter) x parameter / output, "
                      "SI values"),
             "wall_time_s": round(res.wall_time_s, 3),
@@ -125,16 +139,26 @@ def run_sensitivity(scenario, out, *, names=None, solver=None, method="auto", in
     started = time.perf_counter()
     try:
         steady = sim.steady(run.initial_speed_rpm, run.initial_load_fraction, log=log)
+        names = list(names or DEFAULT_PARAMETERS[sim.options.friction])
+        start_derivatives = None
+        if initial == "resolved":
+            # the derivatives hold at the exact steady start: the relaxation's, polished
+            start_derivatives = steady_start_derivatives(sim, steady, names, log=log)
+            steady = start_derivatives.steady
         res = droop_sensitivities(sim, speed_rpm=run.initial_speed_rpm,
                                   load_initial=run.initial_load_fraction,
                                   load_profile=scenario.load_fraction, cycles=run.cycles,
                                   names=names, steady=steady, initial=initial, method=method,
-                                  sensitivity_atol=sensitivity_atol, log=log)
+                                  sensitivity_atol=sensitivity_atol,
+                                  start_derivatives=start_derivatives,
+                                  end_times_wanted=recovery_cycles(steady.speed_rpm), log=log)
         add_recovery_time(res, steady.speed_rpm)
         table = sensitivity_table(res, scenario.origin, command)
         table["sensitivity_atol"] = res.sensitivity_atol
         table["wall_time_total_s"] = round(time.perf_counter() - started, 3)
         table["steady_wall_time_s"] = round(float(steady.wall_time_s), 3)
+        if start_derivatives is not None:
+            table["start_derivatives_wall_time_s"] = round(start_derivatives.wall_time_s, 3)
         writers.write_json(table, stage.tmp / "sensitivities.json")
         write_csv(table, stage.tmp / "sensitivities.csv")
         plot_tornado(table, stage.tmp / "tornado.png", title=scenario.description)

@@ -140,7 +140,6 @@ def test_derivatives_match_central_differences(params, friction, names, monkeypa
 
 @pytest.mark.parametrize("argv,message", [
     (["--params", "friction.no_such_constant"], "friction.no_such_constant"),
-    (["--initial", "resolved"], "--initial resolved"),
 ])
 def test_sensitivity_command_refuses_bad_input(argv, message, capsys, tmp_path):
     from engine_model.cli import main
@@ -196,6 +195,47 @@ def test_sensitivity_table_and_files(tmp_path):
         assert labels == ["b", "a"]
     finally:
         plt.close(fig)
+
+
+def test_method_choice():
+    from engine_model.simulation.droop_sensitivity import ADJOINT_ABOVE, choose_method
+
+    assert choose_method("auto", 16) == "forward"
+    assert choose_method("auto", ADJOINT_ABOVE + 1) == "adjoint"
+    assert choose_method("adjoint", 1) == "adjoint"
+    assert choose_method("forward", 500) == "forward"
+    with pytest.raises(SensitivityError, match="'backward'"):
+        choose_method("backward", 3)
+
+
+@pytest.mark.slow
+def test_adjoint_matches_forward(params, monkeypatch):
+    """Two cycles of the 10 -> 75 % step, mean fmep: the adjoint's derivatives of every output
+    (minimum and final speed, droops, recovery time) against the forward method's, 0.5 %
+    (the forward sensitivities' own tolerance leaves about 0.04 %)."""
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+    from engine_model.studies.sensitivity_run import add_recovery_time, recovery_cycles
+
+    monkeypatch.setenv("ENGINE_MODEL_COMPILE", "1")
+    sim = Simulation(params, ModelOptions(friction="mean_fmep"), SolverSettings(compiled="auto"))
+    steady = sim.steady(1180.0, 0.10)
+    names = ["friction.study.torque_scale", "friction.chen_flynn.beta",
+             "crankshaft.total_inertia"]
+    res = {}
+    for m in ("forward", "adjoint"):
+        r = droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.10,
+                                load_profile=lambda t: 0.75, cycles=2, names=names,
+                                steady=steady, method=m,
+                                end_times_wanted=recovery_cycles(1180.0))
+        add_recovery_time(r, 1180.0)
+        assert r.method == m
+        res[m] = r
+    fwd, adj = res["forward"], res["adjoint"]
+    assert adj.outputs == pytest.approx(fwd.outputs, abs=2e-3)  # rpm (s: the same cycle)
+    for o, d in fwd.derivatives.items():
+        for n, v in d.items():
+            assert adj.derivatives[o][n] == pytest.approx(v, rel=5e-3), (o, n)
 
 
 def test_detailed_fuel_system_is_refused(params):

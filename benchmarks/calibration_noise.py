@@ -87,6 +87,10 @@ def main(argv=None):
     ap.add_argument("--draws", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--max-evaluations", type=int, default=12)
+    ap.add_argument("--tol", type=float, default=1e-8,
+                    help="least_squares xtol = ftol = gtol (default 1e-8, as engine-model "
+                         "calibrate; 1e-6 stops once a step moves ln(constant) by about 3e-5, "
+                         "far below every standard error)")
     ap.add_argument("--out", type=Path, default=HERE / "calibration_noise.json")
     a = ap.parse_args(argv)
     started = time.perf_counter()
@@ -103,7 +107,8 @@ def main(argv=None):
     pool = fitmod.Evaluator(params, names, workers=a.workers)
     ev = CachedEvaluator(pool, {n: math.exp(v) for n, v in zip(names, x_true)})
     result = {"draws": [], "names": names, "truth": truth, "points": len(data.points),
-              "quantities": list(setup.quantities)}
+              "quantities": list(setup.quantities), "tol": a.tol,
+              "max_evaluations": a.max_evaluations}
     try:
         base = fitmod.Problem(data, setup, ev)
         _, _, rows, evs = base.evaluate(x_true)
@@ -132,7 +137,7 @@ def main(argv=None):
             n0 = ev.evaluations
             sol = so.least_squares(prob.residual, x_true, jac=prob.jacobian, bounds=(lo, hi),
                                    method="trf", x_scale=1.0, max_nfev=a.max_evaluations,
-                                   xtol=1e-8, ftol=1e-8, gtol=1e-8)
+                                   xtol=a.tol, ftol=a.tol, gtol=a.tol)
             r, J, _, _ = prob.evaluate(sol.x)
             sd_log, _ = log_covariance(J)
             row = {"draw": d, "ln_value": list(map(float, sol.x)), "ln_std_error": list(map(float, sd_log)),

@@ -263,3 +263,74 @@ def test_recovery_time_derivative_is_that_of_the_last_cycle_outside_the_band():
     assert out["recovery_cycles"] == 3
     assert res.outputs["recovery_time_s"] == pytest.approx(0.3)
     assert res.derivatives["recovery_time_s"] == {"a": 4.0, "b": 5.0}
+
+
+def test_resolved_start_needs_its_derivatives(params):
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+
+    sim = Simulation(params, ModelOptions(friction="mean_fmep"), SolverSettings())
+    with pytest.raises(SensitivityError, match="start_derivatives"):
+        droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.1,
+                            load_profile=lambda t: 0.75, cycles=1, initial="resolved",
+                            steady=_FakeSteady())
+    with pytest.raises(SensitivityError, match="'somewhere'"):
+        droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.1,
+                            load_profile=lambda t: 0.75, cycles=1, initial="somewhere",
+                            steady=_FakeSteady())
+
+
+def test_speed_offset_functional_is_linear_and_periodic():
+    """The start-speed offset of a sampled periodic torque trace (steady_derivatives._offset):
+    linear in the trace (so its derivative is the functional of the trace's derivative),
+    blind to a constant (the mean is taken out), and for tau = A sin(w t) over one period the
+    analytic -(mean of the swing) = -A / (J w)."""
+    from engine_model.calibration.steady_derivatives import _offset
+
+    N, T, J, A = 720, 0.1, 15.6, 900.0
+    t = T * np.arange(1, N + 1) / N
+    w = 2 * math.pi / T
+    a = A * np.sin(w * t)
+    b = 300.0 * np.cos(3 * w * t)
+    assert _offset(t, a + 2 * b, J) == pytest.approx(_offset(t, a, J) + 2 * _offset(t, b, J),
+                                                     rel=1e-12)
+    assert _offset(t, a + 1234.0, J) == pytest.approx(_offset(t, a, J), rel=1e-9)
+    # swing = integral of A sin(w t) / J = A (1 - cos w t) / (J w): mean A / (J w)
+    assert _offset(t, a, J) == pytest.approx(-A / (J * w), rel=1e-4)
+
+
+@pytest.mark.slow
+def test_resolved_start_derivatives_match_central_differences(params, monkeypatch):
+    """Two cycles of the 10 -> 75 % step from the re-solved start, mean fmep: the speed
+    derivatives (forward) against central differences of plain runs whose steady starts are
+    re-solved for the perturbed friction scale and polished the same way, 1 %; and the fuel's
+    derivative against the difference of the perturbed starts' fuels."""
+    from engine_model.analysis.cycles import cycle_table
+    from engine_model.calibration.steady_derivatives import SteadyStartBed
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+    from engine_model.simulation.transient import run_transient
+
+    monkeypatch.setenv("ENGINE_MODEL_COMPILE", "1")
+    cycles, name, rel = 2, "friction.study.torque_scale", 0.02
+    sim = Simulation(params, ModelOptions(friction="mean_fmep"),
+                     SolverSettings(compiled="auto", rtol=1e-7, atol=1e-9))
+    ssb = SteadyStartBed(sim, sim.steady(1180.0, 0.10), [name])
+    sd = ssb.derivatives()
+    res = droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.10,
+                              load_profile=lambda t: 0.75, cycles=cycles, names=[name],
+                              steady=sd.steady, initial="resolved", start_derivatives=sd)
+    path = [p for p in res.free_parameters if p.endswith("torque_scale")]
+    v = params.value(name)
+    h = rel * v
+    speeds, fuels = [], []
+    for sign in (1, -1):
+        st, _ = ssb.solve({name: v + sign * h})
+        r = run_transient(sim, speed_rpm=1180.0, load_initial=0.10, load_profile=lambda t: 0.75,
+                          cycles=cycles, steady=st, trace="none", free=res.free_parameters,
+                          p_values={p: v + sign * h for p in path}, log=lambda m: None)
+        speeds.append(np.array([row["speed_rpm"] for row in cycle_table(r, params)[:cycles]]))
+        fuels.append(st.fuel_per_cylinder_kg)
+    assert sd.fuel[0] == pytest.approx((fuels[0] - fuels[1]) / (2 * h), rel=1e-3)
+    np.testing.assert_allclose(res.speed_derivatives[:, 0], (speeds[0] - speeds[1]) / (2 * h),
+                               rtol=0.01)

@@ -374,7 +374,6 @@ class EngineTestBed:
         # the latter two (D's rows)
         ev = self._outputs(point, np.array(res[1]).ravel()[n:], D, info["J"], xs, fuel, dfuel,
                            period, it, history, started)
-        sens.pop("dx", None)
         # what a steady start and its derivatives need (calibration.steady_derivatives): the
         # dynamometer's torque trace, and with the derivatives the periodic state's and the
         # trace's with respect to the DAE constants and (last column) the fuel

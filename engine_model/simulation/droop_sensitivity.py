@@ -103,9 +103,9 @@ SENSITIVITY_ATOL = 1e-3
 #: CasADi's batch of forward directions (its max_num_dir): abstolv fits one augmented DAE
 _MAX_DIRECTIONS = 64
 #: ``method="auto"`` takes the adjoint above this many parameters.  Measured on one cycle of
-#: the 10-75 % step (2026-12-23): forward 1.7 s (5 parameters) and 2.7 s (16), about
-#: 1.2 s + 0.09 s per parameter; the adjoint's cost does not depend on the number of
-#: parameters (see ``docs/sensitivity.md``); beyond CasADi's batch of 64 directions the
+#: the 10-75 % step (2026-12-18): forward 1.7 s (5 parameters) and 2.7 s (16), about
+#: 1.2 s + 0.09 s per parameter; the adjoint about 5.6 s per chunk whatever the number of
+#: parameters (2026-12-23, see ``docs/sensitivity.md``); beyond CasADi's batch of 64 directions the
 #: forward method also loses its sensitivity tolerance (abstolv)
 ADJOINT_ABOVE = _MAX_DIRECTIONS
 #: the methods
@@ -219,6 +219,13 @@ def _crossings(t, phi, k0, cycles_wanted):
     return out
 
 
+def _chunk_angle_speed(x, phi_s, w_s, xn, ix_phi, ix_w):
+    """Crank angle [rad] and speed [rad/s] of a chunk at its start and its output points."""
+    phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
+    w = np.concatenate([[x[ix_w]], np.asarray(w_s).ravel()]) * xn[ix_w]
+    return phi, w
+
+
 def choose_method(method, n_parameters):
     """The method ``method`` ("auto", "forward", "adjoint") stands for with ``n_parameters``."""
     if method not in METHODS:
@@ -252,8 +259,8 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
                                "(start_derivatives, from calibration.steady_derivatives."
                                "steady_start_derivatives; engine-model sensitivity --initial "
                                "resolved computes them)")
-    if method not in METHODS:
-        raise SensitivityError(f"method = {method!r}: choose one of {', '.join(METHODS)}")
+    names = list(names or DEFAULT_PARAMETERS[sim.options.friction])
+    chosen = choose_method(method, len(names))
     if sim.options.fuel_system != "map":
         # the detailed fuel system sets the injectors between pieces of a cycle from separate
         # integrations (simulation.fuel_coupling); this chunk loop does not, and would run at
@@ -261,8 +268,6 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
         raise SensitivityError(f"models.fuel_system = {sim.options.fuel_system!r}: the droop "
                                "sensitivities are built for the fuel pump's map only")
     started = _time.perf_counter()
-    names = list(names or DEFAULT_PARAMETERS[sim.options.friction])
-    chosen = choose_method(method, len(names))
     if steady is None:
         steady = sim.steady(speed_rpm, load_initial, log=log)
     # the model once to find the DAE paths of every name; then the start with them free
@@ -435,8 +440,7 @@ def _forward(run, Sp, sensitivity_atol, S0):
         n_chunks += 1
         t0 = _time.perf_counter()
         phi_s, w_s, x_end, z_end, dY = chunk(x, z, run.p_values, run.u_of(t_now), S)
-        phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
-        w = np.concatenate([[x[ix_w]], np.asarray(w_s).ravel()]) * xn[ix_w]
+        phi, w = _chunk_angle_speed(x, phi_s, w_s, xn, ix_phi, ix_w)
         dY = np.asarray(dY)
         dphi = np.vstack([S[ix_phi], dY[:N]]) * xn[ix_phi]  # (N + 1, nd) [rad / SI]
         tt = t_now + run.local
@@ -493,8 +497,7 @@ def _adjoint(run, Sp, S0, end_times_wanted=None):
         u = run.u_of(t_now)
         res = chunk(x, z, run.p_values, u)
         phi_s, w_s, x_end, z_end = res
-        phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
-        w = np.concatenate([[x[ix_w]], np.asarray(w_s).ravel()]) * xn[ix_w]
+        phi, w = _chunk_angle_speed(x, phi_s, w_s, xn, ix_phi, ix_w)
         tt = t_now + run.local
         cross = []
         for k, i, f in _crossings(tt, phi, k_next, run.cycles):

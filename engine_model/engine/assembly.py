@@ -183,9 +183,17 @@ def build_engine(params, options=None, *, mode="transient", speed_rpm=1180.0, fu
     # ---- fuel command: governor + pump, or an input
     if mode == "transient":
         setting = governor_setting or Governor.setting_for(w0, rack0, v("governor.droop"))
+        limiter = None
+        if options.governor == "boost_limited":
+            limiter = (v("governor.boost_limiter.rack_min"), v("governor.boost_limiter.p_low"),
+                       v("governor.boost_limiter.p_full"))
         gov = model.add(Governor("governor", setting, v("governor.droop"),
                                  v("governor.natural_frequency"), v("governor.damping_ratio"),
-                                 v("governor.full_load_stop"), rack0=rack0))
+                                 v("governor.full_load_stop"), rack0=rack0,
+                                 boost_limiter=limiter))
+        if gov.limited:
+            # the stop's diaphragm reads the inlet manifold pressure, as the wastegate does
+            model.connect(boost_sensor.p, gov.boost)
         rack_tab, fuel_tab = v("fuel_pump.map.rack"), v("fuel_pump.map.fuel")
         pump = model.add(FuelPumpMap("fuel_pump", rack_tab[0], fuel_tab[-1],
                                      v("fuel_pump.reference_speed")))

@@ -20,6 +20,7 @@ from engine_model.crank.connecting_rod import ROD_MODELS
 from engine_model.crank.crankshaft import MODELS as CRANKSHAFT_MODELS
 from engine_model.friction import FRICTION_MODELS
 from engine_model.fuel import FUEL_SYSTEMS, FUEL_SYSTEMS_NOT_BUILT
+from engine_model.governor.governor import GOVERNOR_MODELS
 
 #: option -> allowed values (the first is the default)
 ALLOWED = {
@@ -27,6 +28,7 @@ ALLOWED = {
     "crankshaft": CRANKSHAFT_MODELS,
     "connecting_rod": ROD_MODELS,
     "fuel_system": FUEL_SYSTEMS,
+    "governor": GOVERNOR_MODELS,
 }
 #: option -> value -> why it is refused (named by the paper, not built)
 NOT_BUILT = {"fuel_system": FUEL_SYSTEMS_NOT_BUILT}
@@ -40,6 +42,8 @@ MEANING = {
     "fuel_system": "fuel system: the pump's delivery map, or the detailed pump-line-nozzle "
                    "system of each cylinder integrated per injection (transient only; the "
                    "steady state stays on the map)",
+    "governor": "governor: the flyweight sleeve alone (the rack free up to the fixed "
+                "full-load stop) or with a boost-dependent full-load stop (boost_limited)",
     "cylinders_active": "cylinders modelled and firing, 1 .. engine.cylinders "
                         "(1: the paper's single-cylinder version)",
 }
@@ -62,6 +66,7 @@ class ModelOptions:
     crankshaft: str = CRANKSHAFT_MODELS[0]
     connecting_rod: str = ROD_MODELS[0]
     fuel_system: str = FUEL_SYSTEMS[0]
+    governor: str = GOVERNOR_MODELS[0]
     cylinders_active: int = 6
 
     def __post_init__(self):

@@ -4,8 +4,15 @@ from __future__ import annotations
 import math
 
 from engine_model.core.component import Component
-from engine_model.core.connectors import Flange, RealOutput
+from engine_model.core.connectors import Flange, RealInput, RealOutput
 from engine_model.core.smooth import smooth_max, smooth_min
+
+#: governor models (model option ``governor``; the first is the default)
+#: ``flyweight``: the sleeve alone, the rack free up to the fixed full-load stop;
+#: ``boost_limited``: the same with a boost-dependent full-load stop (see :class:`Governor`)
+GOVERNOR_MODELS = ("flyweight", "boost_limited")
+#: width of the smooth minimum between the governor's rack and the boost stop (rack travel)
+LIMITER_SMOOTHING = 0.01
 
 
 class Governor(Component):
@@ -20,6 +27,17 @@ class Governor(Component):
         s_eq(w) = (w^2 - w_full^2) / (w_idle^2 - w_full^2)
 
     The linkage is linear, rack = 1 - s, limited smoothly to [0, full_load_stop].
+
+    With ``boost_limiter`` = (rack_min, p_low, p_full) the full-load stop moves with the
+    boost (the boost compensator, "LDA", of turbocharged in-line pumps: a diaphragm under
+    charge-air pressure moves the stop the rack meets):
+
+        rack_stop(p) = rack_min + (stop - rack_min) clip((p - p_low) / (p_full - p_low), 0, 1)
+        rack = smooth_min(rack_governor, rack_stop(p))
+
+    so that after a load step the rack opens at once to the stop the present boost allows
+    and then follows the turbocharger up; the fuelling rises with the boost, not with
+    the sleeve.  The boost ``p`` (Pa, absolute) comes in at the ``boost`` input.
     The setting is the high idle speed w_idle; the full-rack speed
     w_full = w_idle / (1 + droop), so that the steady rack falls from full to
     zero over ``droop`` of the speed.  The setting stays constant during a
@@ -29,7 +47,8 @@ class Governor(Component):
 
     def __init__(self, name, setting_speed, droop=0.05, natural_frequency=8.0,
                  damping_ratio=0.6, full_load_stop=1.0, rack0=0.5, grade="D",
-                 source="engine-data.md section 8"):
+                 source="engine-data.md section 8", boost_limiter=None,
+                 boost_limiter_source="engine_model/data/engine/default_engine.toml"):
         super().__init__(name)
         self.parameter("w_idle", setting_speed, "rad/s", (10.0, 1000.0),
                        "governor setting: high idle speed (rack at zero)", grade,
@@ -47,6 +66,23 @@ class Governor(Component):
         self.variable("rack", "1", "fuel pump rack position (fraction of full travel)")
         self.crank = self.port(Flange("crank"))
         self.rack_out = self.port(RealOutput("rack_out", "1"))
+        self.limited = boost_limiter is not None
+        if self.limited:
+            rack_min, p_low, p_full = boost_limiter
+            if not p_full > p_low:
+                raise ValueError(f"governor boost limiter: full-rack boost {p_full!r} Pa must "
+                                 f"exceed the low boost {p_low!r} Pa")
+            self.parameter("rack_min", rack_min, "1", (0.0, 1.5),
+                           "boost-limited full-load stop at or below the low boost", grade,
+                           boost_limiter_source)
+            self.parameter("p_low", p_low, "Pa", (5e4, 5e5),
+                           "boost (absolute) up to which the stop stays at rack_min", grade,
+                           boost_limiter_source)
+            self.parameter("p_full", p_full, "Pa", (5e4, 6e5),
+                           "boost (absolute) from which the full-load stop applies", grade,
+                           boost_limiter_source)
+            self.variable("rack_stop", "1", "boost-dependent full-load stop (rack)")
+            self.boost = self.port(RealInput("boost", "Pa", nominal=1e5))
 
     @staticmethod
     def setting_for(w, rack, droop):
@@ -64,6 +100,11 @@ class Governor(Component):
         eq.der(s.s, s.s_dot)
         eq.der(s.s_dot, wn * wn * (s_eq - s.s) - 2.0 * s.zeta * wn * s.s_dot)
         rack = smooth_min(smooth_max(1.0 - s.s, 0.0, 1e-3), s.stop, 1e-3)
+        if self.limited:
+            ramp = (s.boost.value - s.p_low) / (s.p_full - s.p_low)
+            ramp = smooth_min(smooth_max(ramp, 0.0, LIMITER_SMOOTHING), 1.0, LIMITER_SMOOTHING)
+            eq.define(s.rack_stop, s.rack_min + (s.stop - s.rack_min) * ramp)
+            rack = smooth_min(rack, s.rack_stop, LIMITER_SMOOTHING)
         eq.define(s.rack, rack)
         eq.define(s.rack_out.value, s.rack)
         eq.define(s.crank.tau, 0.0)

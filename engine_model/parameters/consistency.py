@@ -305,6 +305,9 @@ def check_fuel_pump(ck: Checked):
                     P.warn("fuel_pump.map.fuel", f"the fuel-pump map gives {show(full * 1e6)} mg "
                                                  f"at the full-load stop, "
                                                  f"{q('injection.mass_full_load')}")
+    lo, hi = "governor.boost_limiter.p_low", "governor.boost_limiter.p_full"
+    if has(lo, hi) and not v[hi] > v[lo]:
+        P.add(hi, f"{q(hi)} must be above {q(lo)} (the boost stop rises between them)")
 
 
 def check_friction(ck: Checked):

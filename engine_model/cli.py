@@ -26,12 +26,14 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from engine_model.config.scenario import apply_sets, load_scenario
+from engine_model.governor.governor import GOVERNOR_MODELS
 from engine_model.output import writers
 from engine_model.output.full_load import write_full_load
 from engine_model.parameters import load_parameter_set
 from engine_model.simulation import Simulation, SolverSettings
 from engine_model.simulation.steady import check_operating_point
 from engine_model.studies import demo
+from engine_model.studies.reproduce import DEFAULT_GOVERNOR
 from engine_model.studies.scenario_run import StepFailed, run_scenario
 
 TRACE_LEVELS = ("none", "standard", "full")
@@ -132,6 +134,20 @@ def _parser():
     c.add_argument("--params", type=Path, default=None, metavar="FILE",
                    help="engine parameter file to start from (default: the packaged engine)")
     c.add_argument("--quiet", action="store_true")
+    q = sub.add_parser("reproduce", help="run every case behind the paper's Fig. 6-21 and write "
+                                         "the figures and claims.json (docs/validation.md)")
+    q.add_argument("--out", type=Path, default=Path("results/reproduce"),
+                   help="output directory (default results/reproduce)")
+    q.add_argument("--cycles", type=int, default=120, metavar="N",
+                   help="engine cycles of each transient (default 120, as the paper's runs; "
+                        "fewer for a quick check: the claims that need more cycles are then "
+                        "reported as not evaluated)")
+    q.add_argument("--governor", choices=GOVERNOR_MODELS, default=DEFAULT_GOVERNOR,
+                   help="governor of every case (default boost_limited, calibrated to the "
+                        "paper's fuelling timeline); the governor-sensitive cases also run "
+                        "with the other one")
+    q.add_argument("--force", action="store_true", help="replace an existing output directory")
+    q.add_argument("--quiet", action="store_true", help="no progress output")
     e = sub.add_parser("sensitivity", help="derivatives of a scenario's speed droop with respect "
                                            "to model parameters (IDAS, the whole transient)")
     e.add_argument("scenario", type=Path, help="scenario file (TOML), e.g. "
@@ -347,6 +363,30 @@ def cmd_sensitivity(args):
     return 0
 
 
+def cmd_reproduce(args):
+    from engine_model.output.staging import Staging
+    from engine_model.studies.reproduce import reproduce
+
+    if args.cycles < 2:
+        raise ValueError(f"--cycles {args.cycles}: at least 2 cycles per transient")
+    stage = Staging(args.out, args.force)
+    solver = SolverSettings(compiled=COMPILED, steady_cache=True)
+    try:
+        claims = reproduce(load_parameter_set(), stage.tmp, cycles=args.cycles,
+                           governor=args.governor, solver=solver, log=_log(args.quiet))
+        stage.commit()
+    except BaseException as err:
+        stage.abandon()
+        if isinstance(err, KeyboardInterrupt):
+            raise KeyboardInterrupt(f"interrupted; {stage.kept_message()}") from err
+        raise
+    met = sum(1 for c in claims if c["met"] is True)
+    missed = sum(1 for c in claims if c["met"] is False)
+    print(f"{len(claims)} claims: {met} met, {missed} not met, {len(claims) - met - missed} not "
+          f"evaluated; figures fig06.png-fig21.png and claims.json in {args.out}/")
+    return 0
+
+
 def cmd_params(args):
     params = load_parameter_set()
     rows = params.search(args.pattern) if args.pattern else params.table()
@@ -367,7 +407,7 @@ def main(argv=None):
             return 0
         return {"run": cmd_run, "sweep": cmd_sweep, "steady": cmd_steady,
                 "full-load": cmd_full_load, "params": cmd_params, "calibrate": cmd_calibrate,
-                "sensitivity": cmd_sensitivity}[args.command](args)
+                "sensitivity": cmd_sensitivity, "reproduce": cmd_reproduce}[args.command](args)
     except KeyboardInterrupt as err:
         msg = str(err) if str(err) else "interrupted; earlier results were left as they were"
         print(f"engine-model: {msg}", file=sys.stderr)

@@ -3,9 +3,17 @@
 Long physics runs carry the ``slow`` marker.  They are not skipped silently:
 the default run deselects them and says so at the end of the session
 (``pytest -m slow`` or ``pytest --run-slow`` runs them).
+
+The README's test command runs the suite on two processes (pytest-xdist, ``-n 2 --dist
+loadgroup``).  The tests that share the session's whole-engine runs (tests/runs/conftest.py)
+carry ``xdist_group("headline_runs")`` so that one worker makes those runs once; the workers
+report the deselected slow tests back to the controller, which lists them as a serial run
+does.
 """
 import os
 from pathlib import Path
+
+import pytest
 
 # the suite runs the model functions uncompiled (a compile costs tens of seconds per model);
 # tests/unit/core/test_compiled.py lifts this for the tests of compiling
@@ -33,6 +41,16 @@ def pytest_collection_modifyitems(config, items):
         config.hook.pytest_deselected(items=slow)
         items[:] = kept
         config._slow_deselected = [i.nodeid for i in slow]
+        if hasattr(config, "workeroutput"):  # an xdist worker: tell the controller
+            config.workeroutput["slow_deselected"] = config._slow_deselected
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):
+    """xdist controller: keep the slow tests a worker deselected (each worker collects all)."""
+    got = getattr(node, "workeroutput", {}).get("slow_deselected")
+    if got and not getattr(node.config, "_slow_deselected", None):
+        node.config._slow_deselected = list(got)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):

@@ -27,6 +27,10 @@ from headline_setup import (
     compiling,
 )
 
+# the session's shared whole-engine runs (tests/runs/conftest.py) are made once, on one
+# xdist worker, for every module that uses them
+pytestmark = pytest.mark.xdist_group("headline_runs")
+
 # ---------------------------------------------------------------- sources
 #: paper Table 1: "Maximum Power 236kW @ 1500 rpm", "Maximum Torque 1520 Nm @ 1250 rpm"
 TABLE1_POWER_KW, TABLE1_POWER_RPM = 236.0, 1500.0

@@ -24,6 +24,25 @@ KNOWN_REASONS = {
     "peak_load_angle": "the peak cylinder pressure of this model sits 5-11 deg after firing "
                        "TDC with the packaged (grade D) combustion constants, and the bearing "
                        "peaks follow it (notebooks/crank_train.ipynb)",
+    "mean_fmep_droop_10_95": "with the boost-limited governor both 10-95 % runs bog down on the "
+                             "boost stop (the turbocharger never gets the exhaust energy to lift "
+                             "it; last cycles near 835 and 865 rpm), so their droop difference "
+                             "says nothing about friction; with the flyweight governor both "
+                             "recover",
+    "cold_oil_droop": "each oil temperature starts from its own steady state, with the governor "
+                      "setting re-solved for 1180 rpm: the final droop is then the governor's "
+                      "steady droop for the same load change and ends equal within 0.1 rpm, "
+                      "while the maximum droop is larger at 60 degC; from the 90 degC start and "
+                      "setting (held) the final droop is larger too (README, Friction)",
+    "auxiliaries_rise": "this model's injection-pump torque is a fixed spike per injection "
+                        "(16 N m, grade D), not growing with the fuel delivered, and the water "
+                        "pump's goes with the speed squared: its auxiliaries follow the speed, "
+                        "which dips and recovers, not the fuelling",
+    "fuel_rise_cycles_10_30": "the rack opens at once to the stop the present boost allows "
+                              "(boost-limited) or to its new position (flyweight), so the "
+                              "largest step of the fuelling comes in the first two cycles; the "
+                              "boost-limited rise continues to the maximum, but more of it "
+                              "lies before cycle 10 than after",
     "lumped_rod_overestimates": "with the data sheet's rod inertia G_rod = 0.09 kg m^2 (grade "
                                 "D) the lumped pair carries more rotary inertia, m x (L - x), "
                                 "than the rigid body and so lowers the extremes; the paper's "
@@ -132,21 +151,29 @@ def _peak_load_angle(ctx, g):
     return [lo, hi], lo >= 0.5 and hi <= 4.5
 
 
+#: a run whose last cycle is below this has bogged down (the paper's runs all recover)
+RECOVERED_RPM = 1000.0
+
+
+def _recovered(*runs):
+    return all(r.series("speed_rpm")[-1] > RECOVERED_RPM for r in runs)
+
+
 def _droop_difference(ctx, g, detailed="nominal", mean="mean_fmep", cycles=60):
-    a = _run(ctx, mean, g, cycles).droops()
-    b = _run(ctx, detailed, g, cycles).droops()
+    ra, rb = _run(ctx, mean, g, cycles), _run(ctx, detailed, g, cycles)
+    a, b = ra.droops(), rb.droops()
     return [_pct_smaller(a["max_droop_rpm"], b["max_droop_rpm"]),
-            _pct_smaller(a["final_droop_rpm"], b["final_droop_rpm"])]
+            _pct_smaller(a["final_droop_rpm"], b["final_droop_rpm"])], _recovered(ra, rb)
 
 
 def _mean_fmep_10_75(ctx, g):
-    d = _droop_difference(ctx, g)
-    return d, all(3.0 <= x <= 7.0 for x in d)
+    d, ok = _droop_difference(ctx, g)
+    return d, ok and all(3.0 <= x <= 7.0 for x in d)
 
 
 def _mean_fmep_10_95(ctx, g):
-    d = _droop_difference(ctx, g, "load_10_95", "load_10_95_mean_fmep")
-    return d, all(6.0 <= x <= 10.0 for x in d)
+    d, ok = _droop_difference(ctx, g, "load_10_95", "load_10_95_mean_fmep")
+    return d, ok and all(6.0 <= x <= 10.0 for x in d)
 
 
 def _coincide_until_15(ctx, g):
@@ -307,9 +334,10 @@ def evaluate(ctx):
         "cycles 1-15 differ by less than half the later difference", _coincide_until_15)
     add("mean_fmep_droop_10_75", 16, "mean fmep gives a speed droop about 5 % smaller than the "
         "detailed model (10-75 %), maximum and final", 5.0, "% smaller (maximum, final droop)",
-        "both 3-7 % smaller", _mean_fmep_10_75)
+        "both 3-7 % smaller, both runs recovered", _mean_fmep_10_75)
     add("mean_fmep_droop_10_95", 16, "about 8 % smaller for the 10-95 % increase", 8.0,
-        "% smaller (maximum, final droop)", "both 6-10 % smaller", _mean_fmep_10_95)
+        "% smaller (maximum, final droop)", "both 6-10 % smaller, both runs recovered (last "
+        "cycle above 1000 rpm)", _mean_fmep_10_95)
     add("cold_oil_droop", 16, "oil at 60 degC gives a larger droop than at 90 degC", "larger",
         "rpm more droop at 60 degC (maximum, final)", "both larger", _cold_oil)
     add("final_speed", 16, "the last cycle at about 1140 rpm", 1140.0, "rpm", "within 5 rpm",

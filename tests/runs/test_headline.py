@@ -222,8 +222,11 @@ def test_paper_mean_fmep_droop_difference_of_5_percent(load_step_pair):
     "PAPER CLAIM NOT MET: slow rack / fuelling response.  Paper (Fig. 16 and its text; "
     "engine-data.md section 9): the main change in fuelling occurs from cycle 15 onwards "
     "and peaks at cycle 25 (15.6 kg m^2 and the small speed range give 'slow governor clutch "
-    "and thus fuel pump rack responses').  This model's governor (8 Hz sleeve) opens the "
-    "rack within two cycles: the fuelling peaks at cycle 2"))
+    "and thus fuel pump rack responses').  This model's default governor (models.governor = "
+    "'flyweight', 8 Hz sleeve) opens the rack within two cycles: the fuelling peaks at cycle 2. "
+    "The boost-limited governor (models.governor = 'boost_limited', engine-model reproduce, "
+    "docs/validation.md) peaks at cycle 26 but bogs the 10-95 % step down, so it is not the "
+    "default"))
 def test_paper_slow_rack_response(load_step_pair):
     rows = load_step_pair["detailed"].cycles
     fuel = np.array([r["fuel_total_mg"] for r in rows])

@@ -64,6 +64,29 @@ def _cycles(r):
     return r.series("cycle")
 
 
+def _nominal_with_trace(ctx, ax):
+    """The nominal case if its per-degree trace was kept, else None (the axes say so)."""
+    r = ctx.get("nominal")
+    if r is None or r.trace is None or not r.rows:
+        _missing(ax, "the nominal case's trace")
+        return None
+    return r
+
+
+def _legend_both(ax, ax2, **kw):
+    """One legend for a plot and its twin axes."""
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, **kw)
+
+
+def _cycle_angle_axis(ax):
+    """0-720 deg of one cycle in the paper's convention, ticks every stroke's half."""
+    ax.set_xlabel("crank angle [deg] (firing TDC at 180)")
+    ax.set_xlim(0, 720)
+    ax.set_xticks(range(0, 721, 90))
+
+
 def _governor_label(g):
     return {"boost_limited": "boost-limited governor", "flyweight": "fast flyweight governor"
             }.get(g, g)
@@ -286,10 +309,9 @@ def fig14(ctx):
     """Fig. 14: ring-pack, top-ring and skirt friction force and the top-ring oil film,
     cylinder 1, an early cycle (negative: piston moving towards BDC, as the paper plots)."""
     plt = _plt()
-    r = ctx.get("nominal")
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    if r is None or r.trace is None or not r.rows:
-        _missing(ax, "the nominal case's trace")
+    r = _nominal_with_trace(ctx, ax)
+    if r is None:
         return fig
     k = min(EARLY_CYCLE, len(r.rows))
     deg, c = _paper_cycle(r, k, ["fric1.ring_pack_force", "fric1.skirt_force",
@@ -299,17 +321,13 @@ def fig14(ctx):
     ax.plot(deg, -c["fric1.ring_pack_force"], label="ring pack (5 rings)")
     ax.plot(deg, -c["fric1.ring1_force"], "--", label="upper (top) ring")
     ax.plot(deg, -c["fric1.skirt_force"], label="piston skirt")
-    ax.set_xlabel("crank angle [deg] (firing TDC at 180)")
     ax.set_ylabel("friction force [N] (negative: piston towards BDC)")
     ax2 = ax.twinx()
     ax2.plot(deg, c["fric1.ring1_h"] * 1e6, "k:", label="top-ring oil film")
     ax2.set_ylabel("top-ring oil film thickness [um]")
     ax2.grid(False)
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=8)
-    ax.set_xlim(0, 720)
-    ax.set_xticks(range(0, 721, 90))
+    _legend_both(ax, ax2, loc="upper right")
+    _cycle_angle_axis(ax)
     ax.set_title(f"Fig. 14: cylinder 1, cycle {k} of the 10-75 % load increase")
     return fig
 
@@ -317,18 +335,15 @@ def fig14(ctx):
 def fig15(ctx):
     """Fig. 15: top-ring friction coefficient f_pr over an early cycle, cylinder 1."""
     plt = _plt()
-    r = ctx.get("nominal")
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    if r is None or r.trace is None or not r.rows:
-        _missing(ax, "the nominal case's trace")
+    r = _nominal_with_trace(ctx, ax)
+    if r is None:
         return fig
     k = min(EARLY_CYCLE, len(r.rows))
     deg, c = _paper_cycle(r, k, ["fric1.ring1_f"])
     ax.plot(deg, c["fric1.ring1_f"])
-    ax.set_xlabel("crank angle [deg] (firing TDC at 180)")
     ax.set_ylabel("top-ring friction coefficient f$_{pr}$ [-]")
-    ax.set_xlim(0, 720)
-    ax.set_xticks(range(0, 721, 90))
+    _cycle_angle_axis(ax)
     ax.set_title(f"Fig. 15: top-ring friction coefficient, cylinder 1, cycle {k}")
     fig.tight_layout()
     return fig
@@ -376,9 +391,7 @@ def fig17(ctx):
     a1b.grid(False)
     a1b.plot(c, r.series("fuel_cyl1_mg"), "--", color="C1", label="fuel, cylinder 1")
     a1b.set_ylabel("fuel per cycle, cylinder 1 [mg]")
-    h1, l1 = a1.get_legend_handles_labels()
-    h2, l2 = a1b.get_legend_handles_labels()
-    a1.legend(h1 + h2, l1 + l2, fontsize=8, loc="lower right")
+    _legend_both(a1, a1b, loc="lower right")
     a2.plot(c, r.series("cyl1_fmep_total") / 1e5, "-", label="reduced fmep, cylinder 1")
     a2.plot(c, r.series("engine_fmep_total") / 1e5, "-", label="reduced fmep, engine")
     a2.plot(c, r.series("chen_flynn_fmep") / 1e5, "--", label="Chen-Flynn fmep (Eq. 30)")
@@ -387,9 +400,7 @@ def fig17(ctx):
     a2b.grid(False)
     a2b.plot(c, r.series("imep_bar") - r.series("engine_fmep_total") / 1e5, "k:", label="bmep")
     a2b.set_ylabel("bmep [bar]")
-    h1, l1 = a2.get_legend_handles_labels()
-    h2, l2 = a2b.get_legend_handles_labels()
-    a2.legend(h1 + h2, l1 + l2, fontsize=8, loc="center right")
+    _legend_both(a2, a2b, loc="center right")
     a2.set_xlabel("engine cycle")
     a1.set_title("Fig. 17: rack, fuelling and reduced fmep, 10-75 % load increase")
     fig.tight_layout()
@@ -417,9 +428,7 @@ def fig18(ctx):
     ax2.grid(False)
     ax2.plot(c, r.series("cyl1_film_mean_m") * 1e6, "k--", label="mean top-ring film")
     ax2.set_ylabel("cycle-mean top-ring oil film [um]")
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="center right")
+    _legend_both(ax, ax2, loc="center right")
     ax.set_title("Fig. 18: friction components (Eq. 32) and mean film, cylinder 1")
     return fig
 
@@ -427,19 +436,16 @@ def fig18(ctx):
 def fig19(ctx):
     """Fig. 19: top-ring oil film over the cycle for several cycles, cylinder 1."""
     plt = _plt()
-    r = ctx.get("nominal")
     fig, ax = plt.subplots(figsize=(8, 4))
-    if r is None or r.trace is None or not r.rows:
-        _missing(ax, "the nominal case's trace")
+    r = _nominal_with_trace(ctx, ax)
+    if r is None:
         return fig
     n = len(r.rows)
     for k in sorted({1, min(10, n), min(25, n), n}):
         d, c = _paper_cycle(r, k, ["fric1.ring1_h"])
         ax.plot(d, c["fric1.ring1_h"] * 1e6, label=f"cycle {k}")
-    ax.set_xlabel("crank angle [deg] (firing TDC at 180)")
     ax.set_ylabel("top-ring oil film thickness [um]")
-    ax.set_xlim(0, 720)
-    ax.set_xticks(range(0, 721, 90))
+    _cycle_angle_axis(ax)
     ax.legend(fontsize=8)
     ax.set_title("Fig. 19: top-ring oil film, cylinder 1, 10-75 % load increase")
     return fig
@@ -449,10 +455,9 @@ def fig20(ctx):
     """Fig. 20: total friction torque of cylinder 1 (Eq. 26), first and last cycle, against the
     constant per-cylinder torque of the mean-fmep relation (Eq. 31) in the same cycles."""
     plt = _plt()
-    r = ctx.get("nominal")
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    if r is None or r.trace is None or not r.rows:
-        _missing(ax, "the nominal case's trace")
+    r = _nominal_with_trace(ctx, ax)
+    if r is None:
         return fig
     n = len(r.rows)
     for k, style in ((1, "-"), (n, "--")):
@@ -462,10 +467,8 @@ def fig20(ctx):
         line, = ax.plot(d, c["fric1.torque"], style, label=f"detailed, cycle {k} ({sp:.0f} rpm)")
         ax.axhline(const, ls=style, color=line.get_color(), alpha=0.6,
                    label=f"mean fmep (Eq. 31), cycle {k}")
-    ax.set_xlabel("crank angle [deg] (firing TDC at 180)")
     ax.set_ylabel("friction torque, cylinder 1 [N m]")
-    ax.set_xlim(0, 720)
-    ax.set_xticks(range(0, 721, 90))
+    _cycle_angle_axis(ax)
     ax.legend(fontsize=8)
     ax.set_title("Fig. 20: total friction torque (Eq. 26) against constant fmep, cylinder 1")
     return fig

@@ -84,15 +84,22 @@ def run_friction_case(params, *, options=None, oil_temperature_C=90.0, cycles=60
     res = transient_with_table(sim, speed_rpm=speed_rpm, load_initial=load_initial,
                                load_profile=lambda t: load_final, cycles=cycles, log=log, **kw)
     rows = [dict(r) for r in res.cycles]
-    if friction == "detailed" and rows:
-        # the cycle table holds the headline friction columns; the study keeps every figure
-        for r, f in zip(rows, friction_per_cycle(res, n_cycles=len(rows))):
-            r.update({k: v for k, v in f.items() if k != "cycle"})
+    if friction == "detailed":
+        merge_friction_columns(res, rows)
     label = label or f"{friction} {oil_temperature_C:g} C"
     case = FrictionCase(label, friction, T_oil, rows, res if keep_result else None,
                         {"initial_speed_rpm": float(speed_rpm), "complete": res.complete,
                          "reason": res.reason, "wall_time_s": res.wall_time_s})
     return case
+
+
+def merge_friction_columns(result, rows):
+    """Add to the cycle ``rows`` of a detailed-friction run every column of
+    :func:`.cycles.friction_per_cycle` (the cycle table holds only the headline friction
+    columns; the studies keep every figure)."""
+    if rows:
+        for r, f in zip(rows, friction_per_cycle(result, n_cycles=len(rows))):
+            r.update({k: v for k, v in f.items() if k != "cycle"})
 
 
 def _pct(a, b):

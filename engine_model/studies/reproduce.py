@@ -24,15 +24,16 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine_model.analysis.cycles import cycle_mask, friction_per_cycle
+from engine_model.analysis.cycles import cycle_mask
 from engine_model.analysis.runs import transient_with_table
 from engine_model.engine.options import ModelOptions
 from engine_model.governor.governor import GOVERNOR_MODELS
 from engine_model.simulation import Simulation, SolverSettings
+from engine_model.studies import friction_study as fs
 from engine_model.studies import paper_claims, paper_figures
 from engine_model.studies.paper_figures import other_governor
 
@@ -176,8 +177,7 @@ def run_case(params, case, governor, cycles, solver=None, log=None, steadies=Non
                                steady=steadies[key], log=log)
     rows = [dict(r) for r in res.cycles]
     if models.friction == "detailed" and rows:
-        for r, f in zip(rows, friction_per_cycle(res, n_cycles=len(rows))):
-            r.update({k: v for k, v in f.items() if k != "cycle"})
+        fs.merge_friction_columns(res, rows)
         _eccentricity_columns(res, rows)
     return CaseResult(case, governor, rows, bool(res.complete), res.reason,
                       time.perf_counter() - started,
@@ -284,7 +284,3 @@ def _write_cases_csv(results, path):
         lines.append(",".join(f"{v:.4f}" if isinstance(v, float) else str(v) for v in vals))
     path.write_text("\n".join(lines) + "\n")
 
-
-def with_cycles(case, **changes):
-    """A copy of ``case`` with fields changed (for tests and studies)."""
-    return replace(case, **changes)

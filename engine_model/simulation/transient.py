@@ -69,10 +69,16 @@ def _algebraic_end(dae, res):
 
 
 def _append_chunk(chunks, names, res):
-    """Append a chunk's trace to ``chunks``, dropping its first point (the last one before)."""
+    """Append a chunk's trace to ``chunks``, dropping its first point (the last one before).
+
+    Each row is copied: a result's rows are views into one matrix of everything the
+    integrator evaluated (the traced names and every state and algebraic variable), and a
+    kept view keeps that whole matrix alive.  Kept as views, 500 cycles held every chunk's
+    matrix until the end (peak 2.07 GB, measured); copied, only the traced rows stay.
+    """
     first = not chunks["time"]
     for n in names:
-        chunks[n].append(res[n] if first else res[n][1:])
+        chunks[n].append(np.array(res[n] if first else res[n][1:]))
     chunks["time"].append(res.t if first else res.t[1:])
 
 

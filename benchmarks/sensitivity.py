@@ -14,7 +14,8 @@ viscosity depends on exponentially, whose 2 % central difference carries a curva
 few percent) the difference is Richardson-extrapolated from steps h and h/2,
 (4 D(h/2) - D(h)) / 3, which cancels the h^2 term (four runs).  The finite-difference runs go
 to ``--workers`` processes after the timed runs (plain and sensitivity, alone).  Tolerances rtol 1e-7 / atol 1e-9 for all of them (the differences need
-it).  Prints a table, writes JSON (default benchmarks/sensitivity.json) after every parameter.
+it; ``--rtol``/``--atol`` set others, for derivatives whose differences sit at that
+integration's noise).  Prints a table, writes JSON (default benchmarks/sensitivity.json) after every parameter.
 Wall times are only meaningful with the machine to itself; the ratio sensitivity / plain run
 is measured within one run.
 """
@@ -77,15 +78,21 @@ RICHARDSON_DEFAULT = ("friction.oil.temperature", "friction.oil.vogel.C",
 
 def _fd_run(job):
     """One perturbed plain run in a worker process: (name, sign, rel) -> outputs."""
-    friction, cycles, name, sign, rel = job
+    friction, cycles, name, sign, rel, *tol = job
     params = load_parameter_set()
-    sim = Simulation(params, ModelOptions(friction=friction), SOLVER)
+    sim = Simulation(params, ModelOptions(friction=friction), solver_settings(*tol))
     steady = sim.steady(SPEED, LOAD_FROM)  # the same start: from the steady-state cache
     out, wall = plain(sim, perturbed(params, name, sign, rel)[0], steady, cycles)
     return job, out, wall
 
 
 SOLVER = SolverSettings(compiled="auto", rtol=1e-7, atol=1e-9)
+
+
+def solver_settings(rtol=None, atol=None):
+    """:data:`SOLVER`, with other tolerances where given (``--rtol``/``--atol``)."""
+    changes = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
+    return SOLVER.replace(**changes) if changes else SOLVER
 
 
 def main(argv=None):
@@ -101,10 +108,14 @@ def main(argv=None):
     ap.add_argument("--sensitivity-atol", type=float, default=None,
                     help="absolute tolerance of the forward-sensitivity states (default: the "
                          "package's SENSITIVITY_ATOL); 1e-6 for a tight check of small entries")
+    ap.add_argument("--rtol", type=float, default=None,
+                    help=f"IDAS rtol of every run (default {SOLVER.rtol:g})")
+    ap.add_argument("--atol", type=float, default=None,
+                    help=f"IDAS atol of every run (default {SOLVER.atol:g})")
     ap.add_argument("--out", type=Path, default=HERE / "sensitivity.json")
     a = ap.parse_args(argv)
     params = load_parameter_set()
-    solver = SOLVER
+    solver = solver_settings(a.rtol, a.atol)
     richardson = set(filter(None, a.richardson.split(",")))
     report = {"cycles": a.cycles, "rtol": solver.rtol, "atol": solver.atol,
               "rel_step": a.rel_step, "richardson": sorted(richardson),
@@ -138,12 +149,12 @@ def main(argv=None):
         steps_of = {n: (a.rel_step, a.rel_step / 2) if n in richardson else (a.rel_step,)
                     for n in names}
         if not a.no_fd:
-            jobs = [(friction, a.cycles, n, sign, h) for n in names for h in steps_of[n]
-                    for sign in (+1, -1)]
+            jobs = [(friction, a.cycles, n, sign, h, solver.rtol, solver.atol) for n in names
+                    for h in steps_of[n] for sign in (+1, -1)]
             t0 = time.perf_counter()
             with cf.ProcessPoolExecutor(a.workers) as pool:
                 for job, out, _wall in pool.map(_fd_run, jobs):
-                    fd[job[2:]] = out
+                    fd[job[2:5]] = out
             print(f"[{friction}] {len(jobs)} difference runs on {a.workers} workers: "
                   f"{time.perf_counter() - t0:.0f} s", flush=True)
         for n in names:

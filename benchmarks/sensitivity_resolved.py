@@ -16,7 +16,8 @@ relaxation's state, as ``SteadyStartBed.solve`` does) and runs the plain transie
 the same compiled model, the parameter set through the DAE's free parameters (the inertia:
 every crank-train inertia scaled, as the sensitivity's direction is).  Central difference of
 ``droop_max_rpm`` and ``droop_final_rpm`` and of the start's fuel.  Tolerances rtol 1e-7 /
-atol 1e-9 for every run.  Writes JSON (default benchmarks/sensitivity_resolved.json) and
+atol 1e-9 for every run (``--rtol``/``--atol`` for others; ``--newton-tol``/``--torque-tol``
+tighten the polish of every start).  Writes JSON (default benchmarks/sensitivity_resolved.json) and
 prints a table.
 """
 from __future__ import annotations
@@ -54,13 +55,20 @@ DEFAULT_NAMES = {
 }
 
 
-def _setup(friction, names):
+def _setup(friction, names, tol=None):
+    """``tol``: (rtol, atol, newton_tol, torque_tol), None for the defaults: the runs' IDAS
+    tolerances and the polish's (the bed's periodic Newton and the fuel's torque test)."""
     from engine_model.calibration.steady_derivatives import SteadyStartBed
 
+    rtol, atol, newton_tol, torque_tol = tol or (None, None, None, None)
+    solver = SOLVER.replace(**{k: v for k, v in (("rtol", rtol), ("atol", atol))
+                               if v is not None})
     params = load_parameter_set()
-    sim = Simulation(params, ModelOptions(friction=friction), SOLVER)
+    sim = Simulation(params, ModelOptions(friction=friction), solver)
     steady = sim.steady(SPEED, LOAD_FROM)
-    return params, sim, steady, SteadyStartBed(sim, steady, list(names))
+    bed = {k: v for k, v in (("rtol", rtol), ("atol", atol), ("newton_tol", newton_tol),
+                             ("torque_tol", torque_tol)) if v is not None}
+    return params, sim, steady, SteadyStartBed(sim, steady, list(names), **bed)
 
 
 def _p_values(friction, steady, name, factor):
@@ -81,8 +89,8 @@ def _p_values(friction, steady, name, factor):
 
 def _fd_run(job):
     """One perturbed run in a worker: re-solved, polished start, then the plain transient."""
-    friction, names, cycles, free, name, sign, rel = job
-    params, sim, steady, ssb = _setup(friction, names)
+    friction, names, cycles, free, name, sign, rel, tol = job
+    params, sim, steady, ssb = _setup(friction, names, tol)
     t0 = time.perf_counter()
     if name == INERTIA:
         st, _ = ssb.solve(J_total=params.value(INERTIA) * (1 + sign * rel))
@@ -112,9 +120,21 @@ def main(argv=None):
                          "names given here are added to --names")
     ap.add_argument("--sensitivity-atol", type=float, default=1e-6)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--rtol", type=float, default=None,
+                    help=f"IDAS rtol of every run and of the bed (default {SOLVER.rtol:g})")
+    ap.add_argument("--atol", type=float, default=None,
+                    help=f"IDAS atol of every run and of the bed (default {SOLVER.atol:g})")
+    ap.add_argument("--newton-tol", type=float, default=None,
+                    help="the polish's periodic Newton tolerance (max scaled residual; default "
+                         "SteadyStartBed's)")
+    ap.add_argument("--torque-tol", type=float, default=None,
+                    help="the polish's fuel test, relative to the load torque (default "
+                         "SteadyStartBed's)")
     ap.add_argument("--out", type=Path, default=HERE / "sensitivity_resolved.json")
     a = ap.parse_args(argv)
-    report = {"cycles": a.cycles, "rtol": SOLVER.rtol, "atol": SOLVER.atol,
+    tol = (a.rtol, a.atol, a.newton_tol, a.torque_tol)
+    report = {"cycles": a.cycles, "rtol": a.rtol or SOLVER.rtol, "atol": a.atol or SOLVER.atol,
+              "newton_tol": a.newton_tol, "torque_tol": a.torque_tol,
               "rel_step": a.rel_step, "steps": a.steps, "sensitivity_atol": a.sensitivity_atol,
               "started": time.strftime("%Y-%m-%dT%H:%M:%S"), "cases": {}}
     for friction in a.friction.split(","):
@@ -126,7 +146,7 @@ def main(argv=None):
         names += [n for n in steps_of if n not in names]
         for n in names:
             steps_of.setdefault(n, (a.rel_step,))
-        params, sim, steady, ssb = _setup(friction, names)
+        params, sim, steady, ssb = _setup(friction, names, tol)
         t0 = time.perf_counter()
         sd = ssb.derivatives()
         t_sd = time.perf_counter() - t0
@@ -139,7 +159,7 @@ def main(argv=None):
         print(f"[{friction}] start derivatives {t_sd:.0f} s, sensitivities ({a.cycles} "
               f"cycles) {t_sens:.0f} s; droop max {res.outputs['droop_max_rpm']:.3f}, final "
               f"{res.outputs['droop_final_rpm']:.3f} rpm", flush=True)
-        jobs = [(friction, tuple(names), a.cycles, tuple(res.free_parameters), n, s, h)
+        jobs = [(friction, tuple(names), a.cycles, tuple(res.free_parameters), n, s, h, tol)
                 for n in names for h in steps_of[n] for s in (+1, -1)]
         fd = {}
         t0 = time.perf_counter()

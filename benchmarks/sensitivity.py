@@ -3,7 +3,8 @@ their cost as a multiple of one plain run (issue 15, acceptance 1-3).
 
     python benchmarks/sensitivity.py [--cycles 120] [--friction mean_fmep,detailed]
                                      [--names a,b,...] [--rel-step 0.02] [--workers 2]
-                                     [--richardson a,b,...] [--out FILE]
+                                     [--steps NAME=H ...] [--richardson a,b,...]
+                                     [--rtol R] [--atol A] [--out FILE]
 
 Per friction model: the steady start at 10 % load (held for every run), one plain run
 (compiled, no trace), the sensitivities of every default parameter (IDAS forward
@@ -103,6 +104,9 @@ def main(argv=None):
     ap.add_argument("--rel-step", type=float, default=0.02)
     ap.add_argument("--no-fd", action="store_true", help="sensitivities and costs only")
     ap.add_argument("--workers", type=int, default=2, help="processes for the difference runs")
+    ap.add_argument("--steps", nargs="*", default=[], metavar="NAME=H",
+                    help="a relative step of its own for NAME instead of --rel-step (with "
+                         "--richardson also h / 2)")
     ap.add_argument("--richardson", default=",".join(RICHARDSON_DEFAULT),
                     help="parameters whose difference is extrapolated from steps h and h/2")
     ap.add_argument("--sensitivity-atol", type=float, default=None,
@@ -118,7 +122,7 @@ def main(argv=None):
     solver = solver_settings(a.rtol, a.atol)
     richardson = set(filter(None, a.richardson.split(",")))
     report = {"cycles": a.cycles, "rtol": solver.rtol, "atol": solver.atol,
-              "rel_step": a.rel_step, "richardson": sorted(richardson),
+              "rel_step": a.rel_step, "steps": a.steps, "richardson": sorted(richardson),
               "sensitivity_atol": a.sensitivity_atol or SENSITIVITY_ATOL,
               "started": time.strftime("%Y-%m-%dT%H:%M:%S"), "cases": {}}
     for friction in a.friction.split(","):
@@ -146,8 +150,11 @@ def main(argv=None):
               f"{wall_sens / wall_plain:.2f} plain runs", flush=True)
         report["cases"][friction] = case
         fd = {}
-        steps_of = {n: (a.rel_step, a.rel_step / 2) if n in richardson else (a.rel_step,)
-                    for n in names}
+        own = {n: float(h) for n, _, h in (item.partition("=") for item in a.steps)}
+        steps_of = {}
+        for n in names:
+            h = own.get(n, a.rel_step)
+            steps_of[n] = (h, h / 2) if n in richardson else (h,)
         if not a.no_fd:
             jobs = [(friction, a.cycles, n, sign, h, solver.rtol, solver.atol) for n in names
                     for h in steps_of[n] for sign in (+1, -1)]

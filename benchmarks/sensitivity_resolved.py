@@ -56,17 +56,20 @@ DEFAULT_NAMES = {
 
 
 def _setup(friction, names, tol=None):
-    """``tol``: (rtol, atol, newton_tol, torque_tol), None for the defaults: the runs' IDAS
-    tolerances and the polish's (the bed's periodic Newton and the fuel's torque test)."""
+    """``tol``: (rtol, atol, newton_tol, torque_tol, bed_rtol, bed_atol), None for the defaults:
+    the runs' IDAS tolerances, the polish's (the bed's periodic Newton and the fuel's torque
+    test) and the bed's IDAS tolerances (default: the runs')."""
     from engine_model.calibration.steady_derivatives import SteadyStartBed
 
-    rtol, atol, newton_tol, torque_tol = tol or (None, None, None, None)
+    rtol, atol, newton_tol, torque_tol, bed_rtol, bed_atol = tol or (None,) * 6
+    bed_rtol = rtol if bed_rtol is None else bed_rtol
+    bed_atol = atol if bed_atol is None else bed_atol
     solver = SOLVER.replace(**{k: v for k, v in (("rtol", rtol), ("atol", atol))
                                if v is not None})
     params = load_parameter_set()
     sim = Simulation(params, ModelOptions(friction=friction), solver)
     steady = sim.steady(SPEED, LOAD_FROM)
-    bed = {k: v for k, v in (("rtol", rtol), ("atol", atol), ("newton_tol", newton_tol),
+    bed = {k: v for k, v in (("rtol", bed_rtol), ("atol", bed_atol), ("newton_tol", newton_tol),
                              ("torque_tol", torque_tol)) if v is not None}
     return params, sim, steady, SteadyStartBed(sim, steady, list(names), **bed)
 
@@ -130,11 +133,16 @@ def main(argv=None):
     ap.add_argument("--torque-tol", type=float, default=None,
                     help="the polish's fuel test, relative to the load torque (default "
                          "SteadyStartBed's)")
+    ap.add_argument("--bed-rtol", type=float, default=None,
+                    help="IDAS rtol of the steady start's bed (default: --rtol)")
+    ap.add_argument("--bed-atol", type=float, default=None,
+                    help="IDAS atol of the steady start's bed (default: --atol)")
     ap.add_argument("--out", type=Path, default=HERE / "sensitivity_resolved.json")
     a = ap.parse_args(argv)
-    tol = (a.rtol, a.atol, a.newton_tol, a.torque_tol)
+    tol = (a.rtol, a.atol, a.newton_tol, a.torque_tol, a.bed_rtol, a.bed_atol)
     report = {"cycles": a.cycles, "rtol": a.rtol or SOLVER.rtol, "atol": a.atol or SOLVER.atol,
               "newton_tol": a.newton_tol, "torque_tol": a.torque_tol,
+              "bed_rtol": a.bed_rtol, "bed_atol": a.bed_atol,
               "rel_step": a.rel_step, "steps": a.steps, "sensitivity_atol": a.sensitivity_atol,
               "started": time.strftime("%Y-%m-%dT%H:%M:%S"), "cases": {}}
     for friction in a.friction.split(","):

@@ -130,3 +130,13 @@ def test_sum_stats_and_table():
     assert s["nsteps"] == 7 and s["nfevals"] == 5
     text = harness.table([("a", "1")], ["name", "value"])
     assert text.splitlines()[0].startswith("name")
+
+
+def test_sensitivity_check_tolerances_default_and_override():
+    import sensitivity
+
+    base = sensitivity.solver_settings()
+    assert (base.rtol, base.atol) == (1e-7, 1e-9)
+    tight = sensitivity.solver_settings(1e-9, None)
+    assert (tight.rtol, tight.atol) == (1e-9, 1e-9)
+    assert sensitivity.solver_settings(None, 1e-11).atol == 1e-11

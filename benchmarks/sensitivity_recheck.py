@@ -45,12 +45,14 @@ def main(argv=None):
         if name not in case["parameters"]:
             raise SystemExit(f"{name}: not in {a.file} ({a.friction})")
         wanted[name] = [float(s) for s in steps.split(",")]
-    jobs = [(a.friction, cycles, n, sign, h) for n, hs in wanted.items() for h in hs
+    # the file's own tolerances (sensitivity.py --rtol/--atol may have set others)
+    tol = (report.get("rtol"), report.get("atol"))
+    jobs = [(a.friction, cycles, n, sign, h, *tol) for n, hs in wanted.items() for h in hs
             for sign in (+1, -1)]
     fd = {}
     with cf.ProcessPoolExecutor(a.workers) as pool:
         for job, out, _ in pool.map(_fd_run, jobs):
-            fd[job[2:]] = out
+            fd[job[2:5]] = out
     params = load_parameter_set()
     recheck = case.setdefault("recheck", {})
     for n, hs in wanted.items():

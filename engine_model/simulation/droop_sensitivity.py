@@ -50,6 +50,7 @@ flywheel and brake held).
 from __future__ import annotations
 
 import math
+import os
 import time as _time
 from dataclasses import dataclass, field
 
@@ -237,7 +238,8 @@ def choose_method(method, n_parameters):
 
 def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, names=None,
                         steady=None, initial="held", method="auto", sensitivity_atol=None,
-                        start_derivatives=None, end_times_wanted=None, log=None):
+                        start_derivatives=None, end_times_wanted=None, log=None,
+                        adjoint="casadi", backward_rtol=None, backward_atol=None):
     """Derivatives of the droop outputs of a load-change transient of ``sim`` (a
     :class:`~engine_model.simulation.Simulation`) with respect to ``names``.
 
@@ -249,8 +251,24 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     needs ``start_derivatives`` for the same ``names``).  ``end_times_wanted(speeds_rpm,
     end_times_s)``: cycles whose end-time derivative the adjoint method should give besides
     the outputs' (the caller's recovery cycle; the forward method gives every cycle's).
+    ``adjoint``: how the adjoint method integrates backward: ``"casadi"`` (the default: CasADi's
+    reverse mode through each chunk's integrator, IDAS's adjoint module) or ``"dae"``
+    (experimental, not offered by the command line: the adjoint DAE built by hand,
+    :mod:`.adjoint_dae`, with its own tolerances ``backward_rtol`` / ``backward_atol``,
+    default :data:`BACKWARD_RTOL` / :data:`BACKWARD_ATOL`; compiled code only).  Measured in
+    ``benchmarks/adjoint_dae.py`` (docs/sensitivity.md): over 10 cycles it costs 6.3 plain
+    runs at 0.7 % from the forward method (CasADi's 9.5), but over the scenario's 120 cycles
+    its backward step collapses at one instant of chunk 123 (IDAS: too much work) at
+    backward atol 1e-6 and 1e-7, and at 1e-5 (5.2 plain runs) the final droop's
+    sensitivities are 136 % off.
     Returns :class:`DroopSensitivities`.
     """
+    if adjoint not in ("casadi", "dae"):
+        raise SensitivityError(f"adjoint = {adjoint!r}: choose 'casadi' or 'dae'")
+    if adjoint != "dae" and (backward_rtol, backward_atol) != (None, None):
+        raise SensitivityError(f"backward_rtol = {backward_rtol!r}, backward_atol = "
+                               f"{backward_atol!r}: the backward tolerances are those of "
+                               "adjoint = 'dae' (CasADi's reverse mode takes the states' own)")
     if initial not in ("held", "resolved"):
         raise SensitivityError(f"initial = {initial!r}: choose 'held' (the steady start of the "
                                "unperturbed parameters) or 'resolved'")
@@ -314,12 +332,19 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     run = _Run(sim, dae, start, local, load_profile, cycles, log)
     if chosen == "forward":
         times, dtimes, stats = _forward(run, Sp, sensitivity_atol, S0)
+    elif adjoint == "dae":
+        times, dtimes, stats, dperiods = _adjoint_dae(run, Sp, S0, end_times_wanted,
+                                                      backward_rtol, backward_atol)
     else:
         times, dtimes, stats = _adjoint(run, Sp, S0, end_times_wanted)
+        dperiods = {}
     dtimes = dtimes / seed_scale  # per unit of each parameter (SI)
     dt = np.diff(times)
     speeds = 4 * math.pi / dt  # rad/s
     dspeeds = -4 * math.pi * (dtimes[1:] - dtimes[:-1]) / dt[:, None] ** 2
+    if chosen == "adjoint":
+        for k, g in dperiods.items():  # the hand-built adjoint's period directions
+            dspeeds[k - 1] = -4 * math.pi * (np.asarray(g) / seed_scale) / dt[k - 1] ** 2
     kmin = int(np.argmin(speeds))
     w_init = steady.speed_rpm * RPM
     outputs = {"speed_min_rpm": speeds[kmin] / RPM, "speed_final_rpm": speeds[-1] / RPM,
@@ -554,3 +579,174 @@ def _adjoint(run, Sp, S0, end_times_wanted=None):
         dtimes[k] = mu[:, a] @ Sp + lam[:, a] @ S0
     return times, dtimes, {"chunks": n_chunks, "adjoint_directions": na,
                            "plain_run_s": t_plain, "backward_s": t_back}
+
+
+#: the hand-built adjoint DAE's tolerances (``adjoint="dae"``, :mod:`.adjoint_dae`): relative,
+#: and absolute on the adjoint states, whose seeds are normalised to a largest entry of one.
+#: Measured over 10 cycles (mean fmep, ``benchmarks/adjoint_dae.py``): at atol 1e-5 the final
+#: droop's normalised sensitivities were 3.8 % off the forward method's (of the largest), at
+#: 1e-7 0.7 %; over 120 cycles 1e-7 and 1e-6 fail (chunk 123) and 1e-5 is 136 % off
+BACKWARD_RTOL = 3e-6
+BACKWARD_ATOL = 1e-7
+
+
+def _direction_functionals(kmin, last, extra):
+    """The adjoint directions as weights on cycle end times: the minimising and the last
+    cycle's periods (t_k - t_(k-1)), then every end time asked for."""
+    dirs = []
+    for k in dict.fromkeys([kmin, last]):
+        dirs.append(("period", k, {k: 1.0, k - 1: -1.0} if k > 1 else {k: 1.0}))
+    for k in sorted(extra):
+        if k >= 1:
+            dirs.append(("time", k, {k: 1.0}))
+    # t_0 = 0 does not move
+    return [(kind, k, {kk: c for kk, c in w.items() if kk >= 1}) for kind, k, w in dirs]
+
+
+def _adjoint_dae(run, Sp, S0, end_times_wanted=None, rtol=None, atol=None):
+    """Adjoint sensitivities by the hand-built adjoint DAE (:mod:`.adjoint_dae`): a plain run
+    keeping every output point's state, then each direction back through the chunks it
+    depends on.  Returns (t_k, dt_k / d seed with the asked-for rows filled, stats,
+    {k: d (t_k - t_(k-1)) / d seed} for the minimising and the last cycle)."""
+    from engine_model.core import compiled as _compiled
+    from engine_model.core.simulate import _z_solver
+    from engine_model.simulation import adjoint_dae as ad
+
+    nx, nz, N = run.nx, run.nz, run.N
+    ix_phi, ix_w = run.ix_phi, run.ix_w
+    dae = run.dae
+    F, xn, zn = run.integrator({})
+    x0s, z0s, ps, us = run.symbols()
+    out = F(x0=x0s, z0=z0s, p=ps, u=us)
+    chunk = ca.Function("chunk_all", [x0s, z0s, ps, us], [out["xf"], out["zf"]])
+    res = _compiled.residual_function(dae, xn, zn)
+    npar = len(dae.p_names)
+    lay = ad.interval_layout(nx, nz, len(dae.u_names))
+    G = lay["group"]
+    col0 = np.concatenate([np.tile(dae.x0() / xn, G + 3), np.tile(dae.z0() / zn, G + 3),
+                           np.tile(dae.u0(), G), [0.0, run.local[1], run.local[-1]]])
+    point = [0.0, np.ones(nx + npar), np.ones(nz), np.asarray(run.p_values, dtype=float), col0]
+    if not _compiled.compiles(run.sim.solver.compiled):
+        raise SensitivityError("adjoint = 'dae' needs compiled model code (solver compiled = "
+                               f"{run.sim.solver.compiled!r}, ENGINE_MODEL_COMPILE = "
+                               f"{os.environ.get(_compiled.ENV_COMPILE)!r}); use adjoint = "
+                               "'casadi'")
+    try:
+        back_fn = ad.compiled_backward(res, point)
+    except _compiled.CompileError as err:
+        raise SensitivityError(f"adjoint = 'dae': {err}; use adjoint = 'casadi'") from err
+    rtol = BACKWARD_RTOL if rtol is None else rtol
+    atol = BACKWARD_ATOL if atol is None else atol
+    integrators = {}
+
+    def backward(ends):
+        m = (ends.size, round(float(ends[-1] / (run.local[1] - run.local[0]))))
+        if m not in integrators:
+            integrators[m] = ca.integrator(
+                "adjoint_dae", "idas", back_fn, 0.0, ends,
+                {"abstolv": [atol] * nx + [1e3] * npar + [atol] * nz, "reltol": rtol,
+                 "max_num_steps": 20000,
+                 "linear_solver": run.sim.solver.integrator_options().get(
+                     "linear_solver", "csparse")})
+        return integrators[m]
+
+    # 1. the plain run; every chunk's states and algebraics at its output points kept
+    x = run.x_start(xn)
+    z = run.dae.z0() / zn
+    zsol = _z_solver(dae)
+    z = np.array(zsol(z * zn, 0.0, x * xn, run.p_values, dae.u0())).ravel() / zn
+    t_now = 0.0
+    ends = [0.0]
+    record = []
+    k_next, n_chunks = 1, 0
+    t_plain = _time.perf_counter()
+    while k_next <= run.cycles and n_chunks < 2 * run.cycles + 5:
+        n_chunks += 1
+        t0 = _time.perf_counter()
+        u = np.asarray(run.u_of(t_now), dtype=float)
+        xf, zf = chunk(x, z, run.p_values, u)
+        X = np.hstack([x[:, None], np.asarray(xf)])
+        Z = np.hstack([z[:, None], np.asarray(zf)])
+        phi, w = X[ix_phi] * xn[ix_phi], X[ix_w] * xn[ix_w]
+        tt = t_now + run.local
+        cross = []
+        for k, i, f in _crossings(tt, phi, k_next, run.cycles):
+            ends.append(tt[i] + f * (tt[i + 1] - tt[i]))
+            cross.append((k, i, f, w[i] + f * (w[i + 1] - w[i])))
+            k_next = k + 1
+        record.append((X, Z, u, cross))
+        x, z = X[:, -1].copy(), Z[:, -1].copy()
+        t_now = tt[-1]
+        run.progress("adjoint, plain run", n_chunks, k_next, w, t0)
+    if k_next <= run.cycles:
+        raise SensitivityError(f"the run reached only {k_next - 1} of {run.cycles} cycles")
+    t_plain = _time.perf_counter() - t_plain
+    times = np.array(ends)
+    speeds = 4 * math.pi / np.diff(times) / RPM
+    kmin = int(np.argmin(speeds)) + 1
+    extra = set(end_times_wanted(speeds, times[1:])) if end_times_wanted else set()
+    dirs = _direction_functionals(kmin, run.cycles, extra)
+    # 2. every direction's seeds: weights on the scaled crank angle at (chunk, point)
+    seeds = []
+    for _kind, _k, wts in dirs:
+        sd = {}
+        for j, (_X, _Z, _u, cross) in enumerate(record):
+            for k, i, f, w_k in cross:
+                c = wts.get(k, 0.0)
+                if c:
+                    for ii, ww in ((i, 1.0 - f), (i + 1, f)):
+                        sd[(j, ii)] = sd.get((j, ii), 0.0) - c * ww / w_k * xn[ix_phi]
+        scale = 1.0 / max(abs(v) for v in sd.values())
+        seeds.append(({key: v * scale for key, v in sd.items()}, scale))
+    t_back = _time.perf_counter()
+    grads = []
+    n_steps = 0
+    for d, (sd, scale) in enumerate(seeds):
+        last_chunk = max(j for j, _ in sd)
+        lam = np.zeros(nx)
+        q = np.zeros(npar)
+        for j in range(last_chunk, -1, -1):
+            t0 = _time.perf_counter()
+            X, Z, u, _cross = record[j]
+            h = run.local[1] - run.local[0]
+            slopes = [np.asarray(res(run.local[i], X[:, i], Z[:, i], run.p_values,
+                                     u[:, min(i, N - 1)])[0]).ravel() for i in (0, N)]
+            CX = ad.spline_coefficients(X, h, *slopes)
+            CZ = ad.spline_coefficients(Z, h)
+            b = N
+            for i in sorted({i for (jj, i) in sd if jj == j} | {0}, reverse=True):
+                if i < b and np.any(lam):
+                    cols, ends = ad.columns(CX[:, i:b + 3], CZ[:, i:b + 3],
+                                            run.local[i:b + 1], u[:, i:b], 0.0)
+                    Fb = backward(ends)
+                    try:
+                        r = Fb(x0=np.concatenate([lam, np.zeros(npar)]), z0=np.zeros(nz),
+                               p=run.p_values, u=cols)
+                    except RuntimeError as err:
+                        raise SensitivityError(
+                            f"the adjoint DAE failed on chunk {j + 1}, output points {i}-{b} "
+                            f"back, direction {d + 1}: {str(err).splitlines()[-1]}") from err
+                    xe = np.asarray(r["xf"])[:, -1]
+                    lam = xe[:nx].copy()
+                    q += xe[nx:]
+                    st = Fb.stats()
+                    n_steps += int(st.get("nsteps", 0))
+                b = i
+                lam[ix_phi] += sd.get((j, i), 0.0)
+            if run.log is not None:
+                run.log(f"adjoint DAE: direction {d + 1}/{len(seeds)}, chunk {j + 1} back, "
+                        f"{_time.perf_counter() - t0:.2f} s, |lambda| {np.max(np.abs(lam)):.3g}")
+        grads.append((q @ Sp + lam @ S0) / scale)
+    t_back = _time.perf_counter() - t_back
+    dtimes = np.full((times.size, Sp.shape[1]), np.nan)
+    dtimes[0] = 0.0
+    dperiods = {}
+    for (kind, k, _w), g in zip(dirs, grads):
+        if kind == "time":
+            dtimes[k] = g
+        else:
+            dperiods[k] = g
+    return times, dtimes, {"chunks": n_chunks, "adjoint_directions": len(dirs),
+                           "plain_run_s": t_plain, "backward_s": t_back,
+                           "backward_steps": n_steps, "backward_rtol": rtol,
+                           "backward_atol": atol}, dperiods

@@ -209,10 +209,12 @@ def test_method_choice():
 
 
 @pytest.mark.slow
-def test_adjoint_matches_forward(params, monkeypatch):
+@pytest.mark.parametrize("adjoint", ["casadi", "dae"])
+def test_adjoint_matches_forward(params, monkeypatch, adjoint):
     """Two cycles of the 10 -> 75 % step, mean fmep: the adjoint's derivatives of every output
     (minimum and final speed, droops, recovery time) against the forward method's, 0.5 %
-    (the forward sensitivities' own tolerance leaves about 0.04 %)."""
+    (the forward sensitivities' own tolerance leaves about 0.04 %), by CasADi's reverse mode
+    and by the hand-built adjoint DAE."""
     from engine_model.simulation import Simulation, SolverSettings
     from engine_model.simulation.droop_sensitivity import droop_sensitivities
     from engine_model.studies.sensitivity_run import add_recovery_time, recovery_cycles
@@ -226,7 +228,7 @@ def test_adjoint_matches_forward(params, monkeypatch):
     for m in ("forward", "adjoint"):
         r = droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.10,
                                 load_profile=lambda t: 0.75, cycles=2, names=names,
-                                steady=steady, method=m,
+                                steady=steady, method=m, adjoint=adjoint,
                                 end_times_wanted=recovery_cycles(1180.0))
         add_recovery_time(r, 1180.0)
         assert r.method == m
@@ -236,6 +238,17 @@ def test_adjoint_matches_forward(params, monkeypatch):
     for o, d in fwd.derivatives.items():
         for n, v in d.items():
             assert adj.derivatives[o][n] == pytest.approx(v, rel=5e-3), (o, n)
+
+
+def test_unknown_adjoint_integration_is_refused(params):
+    from engine_model.simulation import Simulation, SolverSettings
+    from engine_model.simulation.droop_sensitivity import droop_sensitivities
+
+    sim = Simulation(params, ModelOptions(), SolverSettings())
+    with pytest.raises(SensitivityError, match="'backwards'"):
+        droop_sensitivities(sim, speed_rpm=1180.0, load_initial=0.1, method="adjoint",
+                            adjoint="backwards", load_profile=lambda t: 0.75, cycles=1,
+                            steady=_FakeSteady())
 
 
 def test_detailed_fuel_system_is_refused(params):

@@ -140,3 +140,22 @@ def test_sensitivity_check_tolerances_default_and_override():
     tight = sensitivity.solver_settings(1e-9, None)
     assert (tight.rtol, tight.atol) == (1e-9, 1e-9)
     assert sensitivity.solver_settings(None, 1e-11).atol == 1e-11
+
+
+def test_adjoint_benchmark_deviation_is_relative_to_the_largest_normalised():
+    import adjoint_dae  # benchmarks/adjoint_dae.py
+
+    class R:
+        def __init__(self, d):
+            self.derivatives = d
+
+    values = {"a": 1.0, "b": 100.0}  # normalised (times p): max a 10, b -10
+    ref = R({"droop_max_rpm": {"a": 10.0, "b": -0.1}, "droop_final_rpm": {"a": 2.0, "b": 0.0}})
+    got = R({"droop_max_rpm": {"a": 10.1, "b": -0.2}, "droop_final_rpm": {"a": 2.0, "b": 0.01}})
+    dev = adjoint_dae.deviations(ref, got, values)
+    # b's derivative is off by 0.1, 10 in normalised terms: 100 % of the largest (10)
+    assert dev["droop_max_rpm"]["worst_of_largest"] == pytest.approx(1.0)
+    assert dev["droop_max_rpm"]["entries"]["b"] == pytest.approx(-1.0)
+    assert dev["droop_max_rpm"]["entries"]["a"] == pytest.approx(0.01)
+    assert dev["droop_final_rpm"]["worst_of_largest"] == pytest.approx(0.5)
+    assert math.isnan(dev["droop_final_rpm"]["entries"]["b"])

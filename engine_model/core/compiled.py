@@ -58,6 +58,7 @@ Fallback
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import platform
@@ -299,13 +300,7 @@ def _load(f: ca.Function, so_path: Path, jacobian=True) -> ca.Function:
     rebuilt entry would otherwise not be seen in this process.  A link to an
     unchanged file is the same file, and the loader maps it only once.
     """
-    _FRESH[0] += 1
-    link = f"{so_path}.{os.getpid()}.{_FRESH[0]}.so"
-    try:
-        os.link(so_path, link)
-    except OSError:
-        shutil.copyfile(so_path, link)
-    try:
+    with fresh_link(so_path) as link:
         if jacobian:
             jac = f.jacobian()
             if EXACT_SECOND_DERIVATIVES:
@@ -317,10 +312,24 @@ def _load(f: ca.Function, so_path: Path, jacobian=True) -> ca.Function:
             _KEEP.extend([fwd, adj])
         else:
             ext = ca.external(f.name(), link)
-    finally:
-        os.unlink(link)
     _KEEP.append(ext)
     return ext
+
+
+@contextlib.contextmanager
+def fresh_link(so_path: Path):
+    """A new hard-linked name of the library ``so_path`` (a copy where links fail), removed
+    on exit: the dynamic loader hands back an already loaded library of the same name."""
+    _FRESH[0] += 1
+    link = f"{so_path}.{os.getpid()}.{_FRESH[0]}.so"
+    try:
+        os.link(so_path, link)
+    except OSError:
+        shutil.copyfile(so_path, link)
+    try:
+        yield link
+    finally:
+        os.unlink(link)
 
 
 def _close(a, b, what):
@@ -365,29 +374,49 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
     ``stats`` (a dict) receives timings and whether the entry was built.
     Raises :class:`CompileError` when no compiler works.
     """
+    return cached_library(
+        fingerprint(f) + ("" if jacobian else "\0without-jacobian"),
+        lambda: generate_source(f, jacobian),
+        lambda so_path: _load(f, so_path, jacobian),
+        lambda ext: _self_check(f, ext, point, jacobian),
+        memo_tag=bool(EXACT_SECOND_DERIVATIVES), flags=flags, directory=directory,
+        stats=stats)
+
+
+def cached_library(fp: str, source, load, check, *, memo_tag, flags=DEFAULT_FLAGS,
+                   directory=None, stats=None) -> ca.Function:
+    """The function a cached library holds, building the library first when it is missing.
+
+    ``fp``: what the entry is keyed on besides compiler, flags and platform
+    (:func:`cache_key`); ``source()``: the C source to build; ``load(so_path)``: the loaded
+    Function; ``check(ext)``: raises :class:`CompileError` when the loaded code disagrees
+    with the uncompiled functions.  An entry with a wrong checksum, or that fails to load or
+    its check, is reported, deleted and rebuilt once.  ``memo_tag`` tells apart what one
+    library loads as in this process.
+    """
     stats = {} if stats is None else stats
     cc = compiler_command()
     flags = tuple(flags)
     started = _time.perf_counter()
-    key = cache_key(fingerprint(f) + ("" if jacobian else "\0without-jacobian"), cc, flags)
+    key = cache_key(fp, cc, flags)
     stats["key_s"] = _time.perf_counter() - started
     try:
         so_path = cache_dir(directory) / f"{key}.so"
     except OSError as err:
         raise CompileError(f"no usable cache directory: {err}") from err
     stats["library"] = str(so_path)
-    memo_key = (str(so_path), bool(EXACT_SECOND_DERIVATIVES))
+    memo_key = (str(so_path), memo_tag)
     memo = _MEMO.get(memo_key)
     if memo is not None and memo[0] == _identity(so_path):
         return memo[1]
     for _attempt in range(2):
         if not so_path.exists() or not so_path.with_suffix(".sha256").exists():
             t0 = _time.perf_counter()
-            source = generate_source(f, jacobian)
+            text = source()
             stats["codegen_s"] = _time.perf_counter() - t0
             t0 = _time.perf_counter()
             try:
-                _compile(source, so_path, cc, flags)
+                _compile(text, so_path, cc, flags)
             except OSError as err:
                 raise CompileError(f"cannot write to the cache: {err}") from err
             stats["compile_s"] = _time.perf_counter() - t0
@@ -402,12 +431,12 @@ def compiled_function(f: ca.Function, point, *, flags=DEFAULT_FLAGS, directory=N
             continue
         try:
             _probe(so_path)
-            ext = _load(f, so_path, jacobian)
+            ext = load(so_path)
         except RuntimeError as err:
             _discard(so_path, f"fails to load ({str(err).strip().splitlines()[-1][:120]})")
             continue
         try:
-            _self_check(f, ext, point, jacobian)
+            check(ext)
         except (CompileError, RuntimeError) as err:
             _discard(so_path, f"fails its self-check ({err})")
             continue

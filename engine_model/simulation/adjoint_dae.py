@@ -198,59 +198,20 @@ def _source(adjres, jac):
 
 
 def compiled_backward(res: ca.Function, point, *, directory=None, stats=None):
-    """The adjoint DAE's functions compiled and cached (as the model's, in
-    :mod:`engine_model.core.compiled`); raises :class:`~engine_model.core.compiled.CompileError`
-    without a working compiler.  ``point``: (tau, lambda, nu, p, u column) for the self-check
-    against the SX functions."""
-    stats = {} if stats is None else stats
+    """The adjoint DAE's functions compiled and cached (as the model's, by
+    :func:`engine_model.core.compiled.cached_library`); raises
+    :class:`~engine_model.core.compiled.CompileError` without a working compiler.  ``point``:
+    (tau, lambda, nu, p, u column) for the self-check against the SX functions."""
     adjres, jac = backward_functions(res)
-    cc = _compiled.compiler_command()
-    flags = tuple(_compiled.DEFAULT_FLAGS)
-    fp = _compiled.fingerprint(adjres) + "\0" + SCHEME
-    key = _compiled.cache_key(fp, cc, flags)
-    so_path = _compiled.cache_dir(directory) / f"{key}.so"
-    stats["library"] = str(so_path)
-    memo = _compiled._MEMO.get((str(so_path), "adjoint"))
-    if memo is not None and memo[0] == _compiled._identity(so_path):
-        return memo[1]
-    for _attempt in range(2):
-        if not so_path.exists() or not so_path.with_suffix(".sha256").exists():
-            import time as _time
-
-            t0 = _time.perf_counter()
-            _compiled._compile(_source(adjres, jac), so_path, cc, flags)
-            stats["compile_s"] = _time.perf_counter() - t0
-        stored = so_path.with_suffix(".sha256").read_text().strip() \
-            if so_path.with_suffix(".sha256").exists() else ""
-        if _compiled._sha256(so_path) != stored:
-            _compiled._discard(so_path, "has a wrong checksum")
-            continue
-        try:
-            _compiled._probe(so_path)
-            ext = _load(so_path)
-            _self_check(adjres, jac, ext, point)
-        except (RuntimeError, _compiled.CompileError) as err:
-            _compiled._discard(so_path, f"fails to load or its self-check ({err})")
-            continue
-        _compiled._MEMO[(str(so_path), "adjoint")] = (_compiled._identity(so_path), ext)
-        return ext
-    raise _compiled.CompileError(f"the rebuilt adjoint library {so_path.name} is unusable")
+    return _compiled.cached_library(
+        _compiled.fingerprint(adjres) + "\0" + SCHEME, lambda: _source(adjres, jac), _load,
+        lambda ext: _self_check(adjres, jac, ext, point), memo_tag="adjoint",
+        directory=directory, stats=stats)
 
 
 def _load(so_path):
-    import os
-    import shutil
-
-    _compiled._FRESH[0] += 1
-    link = f"{so_path}.{os.getpid()}.{_compiled._FRESH[0]}.so"
-    try:
-        os.link(so_path, link)
-    except OSError:
-        shutil.copyfile(so_path, link)
-    try:
+    with _compiled.fresh_link(so_path) as link:
         ext = ca.external(NAME, link)
-    finally:
-        os.unlink(link)
     _compiled._KEEP.append(ext)
     return ext
 

@@ -220,6 +220,29 @@ def _crossings(t, phi, k0, cycles_wanted):
     return out
 
 
+def _record_crossings(tt, phi, w, k_next, cycles, ends):
+    """Every cycle end inside a chunk (times ``tt``, crank angle ``phi``, speed ``w`` at its
+    output points) appended to ``ends``; returns ([(k, i, f, w_k)], the next cycle)."""
+    cross = []
+    for k, i, f in _crossings(tt, phi, k_next, cycles):
+        ends.append(tt[i] + f * (tt[i + 1] - tt[i]))
+        cross.append((k, i, f, w[i] + f * (w[i + 1] - w[i])))
+        k_next = k + 1
+    return cross, k_next
+
+
+def _plain_run_ends(run, k_next, ends, end_times_wanted):
+    """After an adjoint method's plain pass: (end times t_0 .. t_cycles, the minimising cycle,
+    the extra cycles ``end_times_wanted`` asks for)."""
+    if k_next <= run.cycles:
+        raise SensitivityError(f"the run reached only {k_next - 1} of {run.cycles} cycles")
+    times = np.array(ends)
+    speeds = 4 * math.pi / np.diff(times) / RPM
+    kmin = int(np.argmin(speeds)) + 1  # cycle numbers
+    extra = set(end_times_wanted(speeds, times[1:])) if end_times_wanted else set()
+    return times, kmin, extra
+
+
 def _chunk_angle_speed(x, phi_s, w_s, xn, ix_phi, ix_w):
     """Crank angle [rad] and speed [rad/s] of a chunk at its start and its output points."""
     phi = np.concatenate([[x[ix_phi]], np.asarray(phi_s).ravel()]) * xn[ix_phi]
@@ -524,24 +547,15 @@ def _adjoint(run, Sp, S0, end_times_wanted=None):
         phi_s, w_s, x_end, z_end = res
         phi, w = _chunk_angle_speed(x, phi_s, w_s, xn, ix_phi, ix_w)
         tt = t_now + run.local
-        cross = []
-        for k, i, f in _crossings(tt, phi, k_next, run.cycles):
-            ends.append(tt[i] + f * (tt[i + 1] - tt[i]))
-            cross.append((k, i, f, w[i] + f * (w[i + 1] - w[i])))
-            k_next = k + 1
+        cross, k_next = _record_crossings(tt, phi, w, k_next, run.cycles, ends)
         record.append((x, z, u, res, cross))
         x = np.asarray(x_end).ravel()
         z = np.asarray(z_end).ravel()
         t_now = tt[-1]
         run.progress("adjoint, plain run", n_chunks, k_next, w, t0)
-    if k_next <= run.cycles:
-        raise SensitivityError(f"the run reached only {k_next - 1} of {run.cycles} cycles")
     t_plain = _time.perf_counter() - t_plain
-    times = np.array(ends)
-    speeds = 4 * math.pi / np.diff(times) / RPM
-    kmin = int(np.argmin(speeds)) + 1  # cycle numbers
+    times, kmin, extra = _plain_run_ends(run, k_next, ends, end_times_wanted)
     last = run.cycles
-    extra = set(end_times_wanted(speeds, times[1:])) if end_times_wanted else set()
     # 2. the outputs' directions as weights on the end times: speed of cycle k (through
     # t_k - t_(k-1): its derivative is formed from dt below), and the end times asked for
     wanted = sorted({kmin - 1, kmin, last - 1, last} | {int(k) for k in extra})
@@ -669,22 +683,13 @@ def _adjoint_dae(run, Sp, S0, end_times_wanted=None, rtol=None, atol=None):
         Z = np.hstack([z[:, None], np.asarray(zf)])
         phi, w = X[ix_phi] * xn[ix_phi], X[ix_w] * xn[ix_w]
         tt = t_now + run.local
-        cross = []
-        for k, i, f in _crossings(tt, phi, k_next, run.cycles):
-            ends.append(tt[i] + f * (tt[i + 1] - tt[i]))
-            cross.append((k, i, f, w[i] + f * (w[i + 1] - w[i])))
-            k_next = k + 1
+        cross, k_next = _record_crossings(tt, phi, w, k_next, run.cycles, ends)
         record.append((X, Z, u, cross))
         x, z = X[:, -1].copy(), Z[:, -1].copy()
         t_now = tt[-1]
         run.progress("adjoint, plain run", n_chunks, k_next, w, t0)
-    if k_next <= run.cycles:
-        raise SensitivityError(f"the run reached only {k_next - 1} of {run.cycles} cycles")
     t_plain = _time.perf_counter() - t_plain
-    times = np.array(ends)
-    speeds = 4 * math.pi / np.diff(times) / RPM
-    kmin = int(np.argmin(speeds)) + 1
-    extra = set(end_times_wanted(speeds, times[1:])) if end_times_wanted else set()
+    times, kmin, extra = _plain_run_ends(run, k_next, ends, end_times_wanted)
     dirs = _direction_functionals(kmin, run.cycles, extra)
     # 2. every direction's seeds: weights on the scaled crank angle at (chunk, point)
     seeds = []

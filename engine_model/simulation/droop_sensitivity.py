@@ -111,6 +111,8 @@ _MAX_DIRECTIONS = 64
 ADJOINT_ABOVE = _MAX_DIRECTIONS
 #: the methods
 METHODS = ("auto", "forward", "adjoint")
+#: how the adjoint method integrates backward (``droop_sensitivities(adjoint=...)``)
+ADJOINTS = ("casadi", "dae")
 
 
 def sensitivity_integrator_options(nx, nz, nd, atol, sensitivity_atol):
@@ -286,8 +288,8 @@ def droop_sensitivities(sim, *, speed_rpm, load_initial, load_profile, cycles, n
     sensitivities are 136 % off.
     Returns :class:`DroopSensitivities`.
     """
-    if adjoint not in ("casadi", "dae"):
-        raise SensitivityError(f"adjoint = {adjoint!r}: choose 'casadi' or 'dae'")
+    if adjoint not in ADJOINTS:
+        raise SensitivityError(f"adjoint = {adjoint!r}: choose one of {', '.join(ADJOINTS)}")
     if adjoint != "dae" and (backward_rtol, backward_atol) != (None, None):
         raise SensitivityError(f"backward_rtol = {backward_rtol!r}, backward_atol = "
                                f"{backward_atol!r}: the backward tolerances are those of "
